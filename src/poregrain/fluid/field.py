@@ -1,0 +1,341 @@
+"""`FluidField`: the orchestration layer of the pore fluid (arrays, packing, calls).
+
+It owns the fluid state — pressure P (ny, nx) [Pa], porosity Φ (ny, nx) [-], Φ at the last
+solve, and the kernel work array — packs a `PoreFluid` into the ``iparams``/``rparams``
+arrays of `poregrain.fluid.kernels`, and calls `fluid_init` / `fluid_step`. The grain engine
+calls `fluid_step` itself from its compiled loop with the tuple `FluidField.arrays()` returns.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from poregrain.fluid import kernels as K
+from poregrain.fluid.boundary_conditions import Drained, PartiallyDrained, Undrained
+from poregrain.fluid.pore_fluid import PoreFluid
+
+
+def _bc_code(bc, viscosity: float) -> tuple[int, float, float]:
+    """(type code, reservoir pressure [Pa], conductance k_b/(ηδ) [m/(Pa s)])."""
+    if isinstance(bc, Drained):
+        return K.BC_DRAINED, bc.pressure, 0.0
+    if isinstance(bc, Undrained):
+        return K.BC_UNDRAINED, 0.0, 0.0
+    if isinstance(bc, PartiallyDrained):
+        return K.BC_PARTIAL, bc.pressure, bc.conductance(viscosity)
+    raise TypeError(f"unknown boundary condition {bc!r}")
+
+
+def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pack a `PoreFluid` into (iparams int64, rparams float64) for the kernels.
+
+    iparams: [nx, ny, bc_bottom, bc_top, forcing, mode, substeps, hold, use_floor, use_cap]
+    (codes ``kernels.BC_*``, ``FORCING_*``, ``MODE_*``; hold = 0).
+    rparams: [β [1/Pa], η [Pa s], k_c [m²], k_floor [m²], k_cap [m²], P_b bottom [Pa],
+    k_b/(ηδ) bottom [m/(Pa s)], P_b top [Pa], k_b/(ηδ) top [m/(Pa s)]].
+    """
+    ip = np.zeros(K.N_IPARAMS, dtype=np.int64)
+    rp = np.zeros(K.N_RPARAMS, dtype=np.float64)
+    bcb, pbb, cb = _bc_code(fluid.bottom, fluid.viscosity)
+    bct, pbt, ct = _bc_code(fluid.top, fluid.viscosity)
+    ip[K.IP_NX] = nx
+    ip[K.IP_NY] = ny
+    ip[K.IP_BC_BOTTOM] = bcb
+    ip[K.IP_BC_TOP] = bct
+    ip[K.IP_FORCING] = (
+        K.FORCING_POROSITY_RATE
+        if fluid.forcing == "porosity_rate"
+        else K.FORCING_VELOCITY_DIVERGENCE
+    )
+    ip[K.IP_MODE] = K.MODE_COUPLED if fluid.mode == "coupled" else K.MODE_PRESCRIBED
+    ip[K.IP_SUBSTEPS] = fluid.substeps
+    ip[K.IP_HOLD] = 0
+    ip[K.IP_USE_FLOOR] = fluid.permeability_floor is not None
+    ip[K.IP_USE_CAP] = fluid.permeability_cap is not None
+    rp[K.RP_BETA] = fluid.compressibility
+    rp[K.RP_ETA] = fluid.viscosity
+    rp[K.RP_KC] = fluid.permeability_prefactor
+    rp[K.RP_K_FLOOR] = fluid.permeability_floor or 0.0
+    rp[K.RP_K_CAP] = fluid.permeability_cap or 0.0
+    rp[K.RP_PB_BOTTOM] = pbb
+    rp[K.RP_COND_BOTTOM] = cb
+    rp[K.RP_PB_TOP] = pbt
+    rp[K.RP_COND_TOP] = ct
+    return ip, rp
+
+
+def grid_shape(fluid: PoreFluid, Lx: float, height: float, mean_diameter: float) -> tuple[int, int]:
+    """(nx, ny) for spacing ``grid_spacing × mean_diameter``: nx >= 3 (cyclic solve),
+    ny >= 4 (rows 0 and ny−1 on the walls; with ny = 3 the single interior row's central
+    difference would cancel the wall-adjacent gradient, breaking the P·Lx·h force balance)."""
+    spacing = fluid.grid_spacing * mean_diameter
+    nx = max(3, int(round(Lx / spacing)))
+    ny = max(4, int(round(height / spacing)) + 1)
+    return nx, ny
+
+
+class FluidField:
+    """Pore-pressure field on a grid that spans the layer between the walls.
+
+    Args:
+        fluid: the `PoreFluid` parameters.
+        Lx: periodic length of the box [m].
+        y_bottom, y_top: initial wall lines [m] (the grid then follows ``y_top``).
+        mean_diameter: mean grain diameter d [m] (grid spacing = ``fluid.grid_spacing·d``).
+
+    >>> f = FluidField(PoreFluid(), Lx=0.024, y_bottom=0.0, y_top=0.034, mean_diameter=1e-3)
+    >>> f.pressure.shape
+    (18, 12)
+    """
+
+    def __init__(self, fluid: PoreFluid, Lx, y_bottom, y_top, mean_diameter):
+        if not (Lx > 0 and y_top > y_bottom and mean_diameter > 0):
+            raise ValueError(
+                f"FluidField: need Lx > 0, y_top > y_bottom, mean_diameter > 0 [m]; got "
+                f"Lx={Lx}, y_bottom={y_bottom}, y_top={y_top}, mean_diameter={mean_diameter}"
+            )
+        self.fluid = fluid
+        self.Lx = float(Lx)
+        self.y_bottom = float(y_bottom)
+        self.y_top = float(y_top)
+        self.nx, self.ny = grid_shape(fluid, self.Lx, self.y_top - self.y_bottom, mean_diameter)
+        self.iparams, self.rparams = pack_parameters(fluid, self.nx, self.ny)
+        shape = (self.ny, self.nx)
+        self.pressure = np.zeros(shape)
+        self.porosity = np.ones(shape)
+        self.porosity_prev = np.ones(shape)
+        self.work = np.zeros(K.work_size(self.nx, self.ny))
+        self._force = None
+
+    # ---------------------------------------------------------------- geometry
+    @property
+    def dx(self) -> float:
+        """Horizontal spacing [m]."""
+        return self.Lx / self.nx
+
+    def dy(self, y_bottom=None, y_top=None) -> float:
+        """Vertical spacing [m] for the given (default: last seen) wall lines."""
+        yb = self.y_bottom if y_bottom is None else y_bottom
+        yt = self.y_top if y_top is None else y_top
+        return (yt - yb) / (self.ny - 1)
+
+    def grid_x(self) -> np.ndarray:
+        """Node x positions (nx,) [m]."""
+        return np.arange(self.nx) * self.dx
+
+    def grid_y(self, y_bottom=None, y_top=None) -> np.ndarray:
+        """Node y positions (ny,) [m]; rows 0 and ny−1 on the wall lines."""
+        yb = self.y_bottom if y_bottom is None else y_bottom
+        yt = self.y_top if y_top is None else y_top
+        return np.linspace(yb, yt, self.ny)
+
+    # ---------------------------------------------------------------- kernel interface
+    def arrays(self) -> tuple:
+        """(P, phi, phi_prev, work, iparams, rparams): the first six `fluid_step` arguments."""
+        return (
+            self.pressure,
+            self.porosity,
+            self.porosity_prev,
+            self.work,
+            self.iparams,
+            self.rparams,
+        )
+
+    def initialize(self, position, radius, n_free, n_bottom, y_bottom=None, y_top=None):
+        """Compute Φ from the grains and set Φ_prev = Φ (calls `kernels.fluid_init`)."""
+        if y_bottom is not None:
+            self.y_bottom = float(y_bottom)
+        if y_top is not None:
+            self.y_top = float(y_top)
+        K.fluid_init(
+            *self.arrays(),
+            np.ascontiguousarray(position, dtype=np.float64),
+            np.ascontiguousarray(radius, dtype=np.float64),
+            int(n_free),
+            int(n_bottom),
+            self.Lx,
+            self.y_bottom,
+            self.y_top,
+        )
+
+    def step(
+        self,
+        position,
+        velocity,
+        radius,
+        volume,
+        n_free,
+        n_bottom,
+        y_bottom,
+        y_top,
+        thickness,
+        dt,
+        force_out=None,
+        prescribed=False,
+    ):
+        """One grain step of the fluid (calls `kernels.fluid_step`).
+
+        Args:
+            position, velocity: (N, 2) [m], [m/s]; radius, volume: (N,) [m], [m³].
+            n_free, n_bottom: grain block sizes (docs/architecture.md).
+            y_bottom, y_top: current wall lines [m]; thickness: h [m]; dt: grain step [s].
+            force_out: optional (N, 2) output [N]; allocated if None.
+            prescribed: if True, run this step in prescribed (infinitely stiff) mode.
+
+        Returns:
+            (force_out (N, 2) [N], f_bottom_y [N], f_top_y [N]).
+        """
+        n = len(radius)
+        if force_out is None:
+            if self._force is None or self._force.shape[0] != n:
+                self._force = np.zeros((n, 2))
+            force_out = self._force
+        self.y_bottom = float(y_bottom)
+        self.y_top = float(y_top)
+        ip = self.iparams
+        if prescribed and ip[K.IP_MODE] != K.MODE_PRESCRIBED:
+            ip = ip.copy()
+            ip[K.IP_MODE] = K.MODE_PRESCRIBED
+        fb, ft = K.fluid_step(
+            self.pressure,
+            self.porosity,
+            self.porosity_prev,
+            self.work,
+            ip,
+            self.rparams,
+            position,
+            velocity,
+            radius,
+            volume,
+            int(n_free),
+            int(n_bottom),
+            self.Lx,
+            self.y_bottom,
+            self.y_top,
+            float(thickness),
+            float(dt),
+            force_out,
+        )
+        return force_out, fb, ft
+
+    # ---------------------------------------------------------------- imposed pressure
+    def set_uniform_pressure(self, pressure: float, hold: bool = True):
+        """Set P = ``pressure`` [Pa] inside; drained wall rows at their P_b, other wall rows at
+        ``pressure``. With ``hold`` (default) Eq. 15 is no longer solved: the field stays
+        fixed (the effective-stress validation, section 3) until `release_pressure`."""
+        self.pressure[:, :] = pressure
+        if isinstance(self.fluid.bottom, Drained):
+            self.pressure[0, :] = self.fluid.bottom.pressure
+        if isinstance(self.fluid.top, Drained):
+            self.pressure[-1, :] = self.fluid.top.pressure
+        self.hold_pressure(hold)
+
+    def hold_pressure(self, hold: bool = True):
+        """Hold the current P fixed (True) or solve Eq. 15 again (False)."""
+        self.iparams[K.IP_HOLD] = 1 if hold else 0
+        K._refresh_gradient(
+            self.pressure, self.porosity, self.work, self.nx, self.ny, self.Lx,
+            self.y_bottom, self.y_top,
+        )  # fmt: skip
+
+    def release_pressure(self):
+        """Solve Eq. 15 again after `set_uniform_pressure`."""
+        self.hold_pressure(False)
+
+    # ---------------------------------------------------------------- diagnostics, state
+    def diagnostics(self) -> dict:
+        """Mean/min/max P [Pa] (area-weighted mean; wall rows count half) and the mean dΦ/dt
+        [1/s] over the last fluid solve interval."""
+        w = np.ones(self.ny)
+        w[0] = w[-1] = 0.5
+        P = self.pressure
+        return {
+            "pressure_mean": float((w[:, None] * P).sum() / (self.nx * (self.ny - 1))),
+            "pressure_min": float(P.min()),
+            "pressure_max": float(P.max()),
+            "porosity_mean": float((w[:, None] * self.porosity).sum() / (self.nx * (self.ny - 1))),
+            "porosity_rate_mean": float(self.work[K.W_MEAN_DPHIDT]),
+        }
+
+    def get_state(self) -> dict:
+        """Copies of everything a bit-identical restart needs."""
+        return {
+            "pressure": self.pressure.copy(),
+            "porosity": self.porosity.copy(),
+            "porosity_prev": self.porosity_prev.copy(),
+            "work": self.work.copy(),
+            "iparams": self.iparams.copy(),
+            "y_bottom": self.y_bottom,
+            "y_top": self.y_top,
+        }
+
+    def set_state(self, state: dict):
+        """Restore from `get_state` (in place: arrays handed out by `arrays` stay valid)."""
+        for name, arr in (
+            ("pressure", self.pressure),
+            ("porosity", self.porosity),
+            ("porosity_prev", self.porosity_prev),
+            ("work", self.work),
+            ("iparams", self.iparams),
+        ):
+            src = np.asarray(state[name])
+            if src.shape != arr.shape:
+                raise ValueError(f"FluidField.set_state: {name} shape {src.shape} != {arr.shape}")
+            arr[...] = src
+        self.y_bottom = float(state["y_bottom"])
+        self.y_top = float(state["y_top"])
+
+
+def prescribed_motion(
+    field: FluidField,
+    motion: Callable[[float], tuple],
+    radius,
+    volume,
+    n_free: int,
+    n_bottom: int,
+    thickness: float,
+    dt: float,
+    n_steps: int,
+    y_bottom: float = None,
+    callback: Callable[[int, float, FluidField], None] | None = None,
+) -> dict:
+    """Advance the fluid alone under prescribed grain motion (infinitely stiff grains,
+    Goren et al. 2010): no force goes back to the grains.
+
+    Args:
+        field: the `FluidField` (its state is advanced in place).
+        motion: ``motion(t) -> (position (N, 2) [m], velocity (N, 2) [m/s], y_top [m])``.
+        radius, volume: (N,) [m], [m³]; n_free, n_bottom: block sizes; thickness: h [m].
+        dt: step [s]; n_steps: number of steps.
+        y_bottom: bottom wall line [m] (default: the field's).
+        callback: optional ``callback(step, t, field)`` after each step.
+
+    Returns:
+        dict of time series: ``time`` [s], ``pressure_mean``/``min``/``max`` [Pa],
+        ``porosity_mean`` [-].
+    """
+    yb = field.y_bottom if y_bottom is None else y_bottom
+    radius = np.ascontiguousarray(radius, dtype=np.float64)
+    volume = np.ascontiguousarray(volume, dtype=np.float64)
+    pos, vel, yt = motion(0.0)
+    field.initialize(pos, radius, n_free, n_bottom, yb, yt)
+    out = {k: np.zeros(n_steps) for k in ("time", "pressure_mean", "pressure_min",
+                                           "pressure_max", "porosity_mean")}  # fmt: skip
+    force = np.zeros((len(radius), 2))
+    for s in range(n_steps):
+        t = (s + 1) * dt
+        pos, vel, yt = motion(t)
+        field.step(
+            np.ascontiguousarray(pos, dtype=np.float64),
+            np.ascontiguousarray(vel, dtype=np.float64),
+            radius, volume, n_free, n_bottom, yb, yt, thickness, dt, force, prescribed=True,
+        )  # fmt: skip
+        d = field.diagnostics()
+        out["time"][s] = t
+        for k in ("pressure_mean", "pressure_min", "pressure_max", "porosity_mean"):
+            out[k][s] = d[k]
+        if callback is not None:
+            callback(s, t, field)
+    return out
