@@ -53,7 +53,7 @@ def test_interpolation_weights_sum_to_one():
     # deposit of unit "areas": the total deposited equals the number of grains
     As = np.zeros((11, 12))
     r = np.full(n, 1.0 / np.sqrt(np.pi))
-    K.deposit_solid_area(As, pos, r, n, 0, lat["Lx"], 0.0, 0.02)
+    K.deposit_solid_area(As, np.zeros_like(As), pos, r, n, 0, lat["Lx"], 0.0, 0.02)
     assert As.sum() == pytest.approx(n, rel=1e-13)
 
 
@@ -63,12 +63,16 @@ def test_uniform_lattice_porosity(shift, ay_factor):
     lat = make_lattice(mx=24, my=20, shift=shift, ay=1e-3 * ay_factor)
     ny, nx = 11, 12  # dx = 2a, dy = 2ay: commensurate
     phi = np.zeros((ny, nx))
-    K.compute_porosity(phi, lat["pos"], lat["radius"], lat["n_free"], lat["n_bottom"],
+    solid = np.zeros_like(phi)
+    K.compute_porosity(phi, solid, lat["pos"], lat["radius"], lat["n_free"], lat["n_bottom"],
                        lat["Lx"], lat["y_bottom"], lat["y_top"])  # fmt: skip
     rel = np.abs(phi / lat["phi_exact"] - 1.0)
     assert rel[1:-1].max() < 1e-2, rel[1:-1].max()  # interior rows
     assert rel[[0, -1]].max() < 1e-2, rel[[0, -1]].max()  # wall rows
     assert rel.max() < 1e-10  # in fact exact
+    # free-grain solid fraction: 1 − Φ inside, half of it on the wall rows (wall half grains)
+    assert np.allclose(solid[1:-1], 1 - phi[1:-1], rtol=1e-12)
+    assert np.allclose(solid[[0, -1]], 0.5 * (1 - phi[[0, -1]]), rtol=1e-12)
 
 
 def test_uniform_compaction_velocity_divergence_is_exact():

@@ -236,9 +236,8 @@ class FluidField:
         """Hold the current P fixed (True) or solve Eq. 15 again (False)."""
         self.iparams[K.IP_HOLD] = 1 if hold else 0
         K._refresh_gradient(
-            self.pressure, self.porosity, self.work, self.nx, self.ny, self.Lx,
-            self.y_bottom, self.y_top,
-        )  # fmt: skip
+            self.pressure, self.work, self.nx, self.ny, self.Lx, self.y_bottom, self.y_top
+        )
 
     def release_pressure(self):
         """Solve Eq. 15 again after `set_uniform_pressure`."""

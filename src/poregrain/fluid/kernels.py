@@ -69,7 +69,7 @@ W_ELAPSED = 1  # time since the last fluid solve [s]
 W_MEAN_DPHIDT = 2  # area-weighted mean dΦ/dt over the last solve interval [1/s]
 W_N_SOLVES = 3  # number of fluid solves so far
 W_HEADER = 8
-N_NODE_BLOCKS = 9  # gx, gy, perm, div, ux_num, ux_den, uy_num, uy_den, spare
+N_NODE_BLOCKS = 9  # gx, gy, perm, div, ux_num, ux_den, uy_num, uy_den, solid_free
 N_LINE_BLOCKS = 9  # tridiagonal scratch, each max(nx, ny) long
 
 #: Porosity is clipped to [PHI_MIN, PHI_MAX] on the nodes (keeps k, 1/(1-Φ) and ln Φ finite).
@@ -152,16 +152,17 @@ def node_weights(x, y, nx, ny, dx, dy, y_bottom):
 # Loop layer: grain -> grid
 # =============================================================================================
 @njit(cache=True)
-def deposit_solid_area(As, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top):
-    """Weighted solid area A_s on the nodes [m²], Eq. 21 (overwrites ``As`` (ny, nx)).
+def deposit_solid_area(As, As_wall, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top):
+    """Weighted solid area A_s on the nodes [m²], Eq. 21 (overwrites (ny, nx) ``As``, ``As_wall``).
 
-    Free grains deposit πR² with the bilinear weights of Eq. 19; wall half grains deposit their
-    inner half πR²/2 onto their own wall row (x weights only).
+    Free grains deposit πR² with the bilinear weights of Eq. 19 into ``As``; wall half grains
+    deposit their inner half πR²/2 onto their own wall row (x weights only) into ``As_wall``.
     """
     ny, nx = As.shape
     dx = Lx / nx
     dy = (y_top - y_bottom) / (ny - 1)
     As[:, :] = 0.0
+    As_wall[:, :] = 0.0
     n = pos.shape[0]
     for p in range(n):
         a = np.pi * radius[p] * radius[p]
@@ -174,29 +175,38 @@ def deposit_solid_area(As, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top):
         else:
             row = 0 if p < n_free + n_bottom else ny - 1
             j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], y_bottom, nx, ny, dx, dy, y_bottom)
-            As[row, j0] += (1.0 - wx) * 0.5 * a
-            As[row, j1] += wx * 0.5 * a
+            As_wall[row, j0] += (1.0 - wx) * 0.5 * a
+            As_wall[row, j1] += wx * 0.5 * a
 
 
 @njit(cache=True)
-def porosity_from_area(phi, As, dx, dy, clip_lo, clip_hi):
+def porosity_from_area(phi, solid_free, As, As_wall, dx, dy, clip_lo, clip_hi):
     """Φ = 1 − A_s/A on the nodes, Eq. 20; A = dx dy inside, dx dy/2 on the wall rows.
 
-    ``phi`` and ``As`` may be the same array. Φ is clipped to [clip_lo, clip_hi].
+    Also the free-grain solid fraction ``solid_free`` = A_s(free grains)/A, the share of the
+    node's solid that takes the Eq. 8 force (equal to 1 − Φ off the wall rows).
+    ``phi`` may alias ``As`` and ``solid_free`` may alias ``As_wall``. Both are clipped so that
+    Φ ∈ [clip_lo, clip_hi] and solid_free >= 1 − clip_hi.
     """
     ny, nx = phi.shape
     for i in range(ny):
         area = dx * dy if (i > 0 and i < ny - 1) else 0.5 * dx * dy
         for j in range(nx):
-            phi[i, j] = clip(1.0 - As[i, j] / area, clip_lo, clip_hi)
+            free = As[i, j] / area
+            total = free + As_wall[i, j] / area
+            phi[i, j] = clip(1.0 - total, clip_lo, clip_hi)
+            solid_free[i, j] = clip(free, 1.0 - clip_hi, 1.0)
 
 
 @njit(cache=True)
-def compute_porosity(phi, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top):
-    """Porosity Φ [-] on the nodes from the grains (Eqs. 19–21), clipped to [PHI_MIN, PHI_MAX]."""
+def compute_porosity(phi, solid_free, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top):
+    """Porosity Φ [-] on the nodes from the grains (Eqs. 19–21), clipped to [PHI_MIN, PHI_MAX],
+    and the free-grain solid fraction ``solid_free`` [-] (see `porosity_from_area`)."""
     ny, nx = phi.shape
-    deposit_solid_area(phi, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top)
-    porosity_from_area(phi, phi, Lx / nx, (y_top - y_bottom) / (ny - 1), PHI_MIN, PHI_MAX)
+    deposit_solid_area(phi, solid_free, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top)
+    porosity_from_area(
+        phi, solid_free, phi, solid_free, Lx / nx, (y_top - y_bottom) / (ny - 1), PHI_MIN, PHI_MAX
+    )
 
 
 @njit(cache=True)
@@ -487,12 +497,15 @@ def apply_forcing(P, phi, phi_prev, div, dt, beta, forcing):
 
 
 @njit(cache=True)
-def pressure_gradient_field(gx, gy, P, phi, dx, dy):
+def pressure_gradient_field(gx, gy, P, solid_free, dx, dy):
     """g = ∇P/(1−Φ) on the nodes [Pa/m] (the field Eq. 8 interpolates to the grains).
 
-    Central differences inside (periodic in x), one-sided differences on the wall rows.
-    With P uniform inside and P_b on drained wall rows, Σ_n A_n (1−Φ_n) g_n over the rows
-    next to a wall is (P − P_b)·Lx per unit thickness: the grains there feel (P − P_b) Lx h.
+    Central differences inside (periodic in x), one-sided differences on the wall rows. The
+    divisor is the free-grain solid fraction ``solid_free`` (= 1 − Φ off the wall rows): on a
+    wall row the wall half grains take no grain force, so the free grains there carry the
+    whole gradient force of the node. With P uniform inside and P_b on drained wall rows,
+    Σ_n A_n solid_free_n g_n over the rows next to a wall is (P − P_b)·Lx per unit thickness,
+    i.e. the free grains there feel (P − P_b)·Lx·h outward (h = V_i/A_i).
     """
     ny, nx = P.shape
     for i in range(ny):
@@ -505,7 +518,7 @@ def pressure_gradient_field(gx, gy, P, phi, dx, dy):
                 dpy = (P[ny - 1, j] - P[ny - 2, j]) / dy
             else:
                 dpy = (P[i + 1, j] - P[i - 1, j]) / (2.0 * dy)
-            inv = 1.0 / (1.0 - phi[i, j])
+            inv = 1.0 / solid_free[i, j]
             gx[i, j] = (P[i, jp] - P[i, jm]) / (2.0 * dx) * inv
             gy[i, j] = dpy * inv
 
@@ -578,10 +591,11 @@ def _line_block(work, nx, ny):
 
 
 @njit(cache=True)
-def _refresh_gradient(P, phi, work, nx, ny, Lx, y_bottom, y_top):
+def _refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top):
     gx = _node_block(work, 0, nx, ny)
     gy = _node_block(work, 1, nx, ny)
-    pressure_gradient_field(gx, gy, P, phi, Lx / nx, (y_top - y_bottom) / (ny - 1))
+    solid = _node_block(work, 8, nx, ny)
+    pressure_gradient_field(gx, gy, P, solid, Lx / nx, (y_top - y_bottom) / (ny - 1))
 
 
 @njit(cache=True)
@@ -592,7 +606,9 @@ def fluid_init(
     sub-step clock reset, cached ∇P/(1−Φ) from the current P. P itself is left as it is."""
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
-    compute_porosity(phi, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top)
+    compute_porosity(
+        phi, _node_block(work, 8, nx, ny), pos, radius, n_free, n_bottom, Lx, y_bottom, y_top
+    )
     phi_prev[:, :] = phi
     work[W_COUNTER] = 0.0
     work[W_ELAPSED] = 0.0
@@ -601,7 +617,7 @@ def fluid_init(
         P[0, :] = rparams[RP_PB_BOTTOM]
     if iparams[IP_BC_TOP] == BC_DRAINED and iparams[IP_HOLD] == 0:
         P[ny - 1, :] = rparams[RP_PB_TOP]
-    _refresh_gradient(P, phi, work, nx, ny, Lx, y_bottom, y_top)
+    _refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top)
 
 
 @njit(cache=True)
@@ -659,7 +675,9 @@ def fluid_step(
         work[W_COUNTER] = 0.0
         work[W_ELAPSED] = 0.0
         work[W_N_SOLVES] += 1.0
-        compute_porosity(phi, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top)
+        compute_porosity(
+            phi, _node_block(work, 8, nx, ny), pos, radius, n_free, n_bottom, Lx, y_bottom, y_top
+        )
         # area-weighted mean dΦ/dt over the interval (diagnostic)
         acc = 0.0
         for i in range(ny):
@@ -708,7 +726,7 @@ def fluid_step(
                 _line_block(work, nx, ny),
             )
         phi_prev[:, :] = phi
-        _refresh_gradient(P, phi, work, nx, ny, Lx, y_bottom, y_top)
+        _refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top)
     if iparams[IP_MODE] == MODE_PRESCRIBED:
         force_out[:, :] = 0.0
         return 0.0, 0.0
