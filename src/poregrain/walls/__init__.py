@@ -1,0 +1,3 @@
+from .shear_walls import ShearWalls
+
+__all__ = ["ShearWalls"]

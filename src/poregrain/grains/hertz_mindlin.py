@@ -1,0 +1,139 @@
+"""Hertz–Mindlin contact law with damping and Coulomb friction (Goren et al. 2011, Eqs. 4–7).
+
+Readings made explicit (``../shared/design/model.md`` §2):
+
+* Eq. 5 prints ``sqrt(2E)``; only ``sqrt(2)·E`` gives newtons, so
+  ``k̃_n = √2 E / (3(1−ν²)) · (R_ij ξ)^½`` and ``k̃_s = 2√2 E / ((2−ν)(1+ν)) · (R_ij ξ)^½``
+  (Schäfer, Dippel & Wolf 1996).
+* ``R_ij`` and ``m_ij`` are the paper's *harmonic means* ``2ab/(a+b)``; a wall grain counts as
+  infinitely heavy, so against a wall ``m_ij = 2 m_i``.
+* Damping ``γ`` (Eq. 4, default 0.8) has two readings: ``"natural"`` (default) takes γ in
+  units of the contact's natural frequency, damping force ``γ √(k̃_n m_ij) ξ̇``; ``"literal"``
+  takes γ in s⁻¹, force ``γ m_ij ξ̇`` — negligible at contact frequencies of ~10⁶ s⁻¹, so
+  collisions are nearly elastic. The default is the one that dissipates; the restitution
+  coefficient of each reading is measured in ``tests/test_contact.py`` and in the docs.
+* The normal force is clipped at zero (no attraction). Sliding caps ``|k̃_s Δs|`` at
+  ``μ F_n`` and keeps the spring at the Coulomb limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from numba import njit
+
+DAMPING_MODES = {"natural": 0, "literal": 1}
+
+
+@dataclass(frozen=True)
+class HertzMindlin:
+    """Grain material and contact parameters.
+
+    Args:
+        young_modulus: E [Pa] (the paper calls it the grains' bulk modulus), default 8e10.
+        poisson_ratio: ν [-], default 0.25.
+        friction: surface friction coefficient μ [-], default 0.5.
+        damping: γ of Eq. 4, default 0.8 (units set by ``damping_mode``).
+        damping_mode: ``"natural"`` (γ in units of √(k̃_n/m_ij)) or ``"literal"`` (γ in s⁻¹).
+        density: ρ_s [kg/m³], default 2640 (quartz).
+    """
+
+    young_modulus: float = 8e10
+    poisson_ratio: float = 0.25
+    friction: float = 0.5
+    damping: float = 0.8
+    damping_mode: str = "natural"
+    density: float = 2640.0
+
+    def __post_init__(self) -> None:
+        from ..errors import ConfigError
+
+        checks = [
+            ("young_modulus", self.young_modulus > 0, "> 0 [Pa]"),
+            ("poisson_ratio", -1.0 < self.poisson_ratio < 0.5, "in (-1, 0.5)"),
+            ("friction", self.friction >= 0, ">= 0"),
+            ("damping", self.damping >= 0, ">= 0"),
+            ("density", self.density > 0, "> 0 [kg/m³]"),
+        ]
+        for name, ok, allowed in checks:
+            value = getattr(self, name)
+            if not ok or not math.isfinite(value):
+                raise ConfigError(f"grains.{name}", value, allowed)
+        if self.damping_mode not in DAMPING_MODES:
+            raise ConfigError("grains.damping_mode", self.damping_mode, list(DAMPING_MODES))
+
+    @property
+    def normal_prefactor(self) -> float:
+        """K_n with k̃_n = K_n (R_ij ξ)^½ [Pa] (Eq. 5, √2·E reading)."""
+        nu = self.poisson_ratio
+        return math.sqrt(2.0) * self.young_modulus / (3.0 * (1.0 - nu * nu))
+
+    @property
+    def tangential_prefactor(self) -> float:
+        """K_s with k̃_s = K_s (R_ij ξ)^½ [Pa] (Eq. 7)."""
+        nu = self.poisson_ratio
+        return 2.0 * math.sqrt(2.0) * self.young_modulus / ((2.0 - nu) * (1.0 + nu))
+
+    @property
+    def damping_code(self) -> int:
+        return DAMPING_MODES[self.damping_mode]
+
+
+@njit(inline="always")
+def pair_coefficients(ri, rj, inv_mi, inv_mj, kn_pre, ks_pre, gamma, mode):
+    """Per-pair constants, computed once per neighbour-list build.
+
+    Returns (R_i + R_j, K_n √R_ij, K_s √R_ij, damping coefficient). With R_ij and m_ij the
+    harmonic means; the damping force is ``c ξ^¼ ξ̇`` (natural reading: γ√(k̃_n m_ij) with
+    k̃_n = K_n√(R_ij ξ)) or ``c ξ̇`` (literal reading: γ m_ij).
+    """
+    rs = ri + rj
+    r_ij = 2.0 * ri * rj / rs
+    m_ij = 2.0 / (inv_mi + inv_mj)
+    root = math.sqrt(r_ij)
+    kn = kn_pre * root
+    if mode == 0:
+        c = gamma * math.sqrt(kn * m_ij)
+    else:
+        c = gamma * m_ij
+    return rs, kn, ks_pre * root, c
+
+
+@njit(inline="always")
+def hertz_mindlin(dx, dy, r2, dvx, dvy, spin, spring, rs, kn, ks, c, mu, mode, dt):
+    """Contact force on grain i from grain j (Eqs. 4–7) for a touching pair.
+
+    Args (SI): ``(dx, dy)`` = x_j − x_i [m], ``r2`` its squared length, ``(dvx, dvy)`` =
+    u_i − u_j [m/s], ``spin`` = ω_i R_i + ω_j R_j [m/s], ``spring`` Δs [m], pair constants
+    from :func:`pair_coefficients`, μ, damping mode, dt [s].
+
+    Returns (F_x, F_y on i [N], F_t [N] (torques are R_i F_t and R_j F_t), new Δs [m],
+    overlap ξ [m]).
+    """
+    r = math.sqrt(r2)
+    inv = 1.0 / r
+    nx = dx * inv
+    ny = dy * inv
+    overlap = rs - r
+    sq = math.sqrt(overlap)
+    rate = dvx * nx + dvy * ny  # dξ/dt, positive while approaching
+    if mode == 0:
+        fn = kn * sq * overlap + c * math.sqrt(sq) * rate
+    else:
+        fn = kn * sq * overlap + c * rate
+    if fn < 0.0:
+        fn = 0.0
+    vt = -dvx * ny + dvy * nx + spin
+    s = spring + vt * dt
+    k = ks * sq
+    ft = -k * s
+    limit = mu * fn
+    if ft > limit:
+        ft = limit
+        s = -limit / k
+    elif ft < -limit:
+        ft = -limit
+        s = limit / k
+    # force on i: -F_n n + F_t t with t = (-n_y, n_x)
+    return -fn * nx - ft * ny, -fn * ny + ft * nx, ft, s, overlap

@@ -1,0 +1,394 @@
+"""The physical model: grains, contact law, walls and (optionally) the pore fluid.
+
+``Model`` owns physics and state and knows no files (style rule 1). Its hot path is
+:meth:`Model.advance`, which runs many steps inside compiled code (see
+``docs/architecture.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+
+import numpy as np
+
+from .errors import InstabilityError
+from .grains import engine
+from .grains.hertz_mindlin import HertzMindlin
+from .grains.neighbours import PairList
+from .grains.packing import layer_porosity
+from .state import Box, GrainState
+from .walls.shear_walls import ShearWalls
+
+
+def time_step(contact: HertzMindlin, state: GrainState, box: Box, stress: float,
+              safety: float = 0.1) -> dict:
+    """Stable time step from the contact stiffness at the working stress.
+
+    The contact force scale is ``F = σ d̄ h`` (the load on one grain column of width d̄);
+    the Hertz overlap it causes between the two smallest grains gives the secant stiffnesses
+    ``k̃_n, k̃_s`` of Eqs. 5 and 7. The fastest modes are the normal one,
+    ``ω_n² = 1.5 k̃_n / m_red`` (1.5: tangent stiffness of ξ^{3/2}), and the tangential one
+    coupled to spin, ``ω_t² = 3.5 k̃_s / m_red`` (solid spheres: 1/m + R²/I = 3.5/m).
+    ``dt = safety · 2π / max(ω_n, ω_t)``.
+
+    Returns a dict with ``dt`` [s], ``period`` (2π/ω_max) [s], ``contact_time`` (Hertz
+    normal half period π/ω_n at that stress) [s], ``overlap`` [m] and ``safety``.
+    """
+    nf = state.n_free
+    r = state.radius[:nf] if nf else state.radius
+    rmin = float(r.min())
+    m_min = float(state.density * 4.0 / 3.0 * math.pi * rmin**3)
+    m_red = 0.5 * m_min
+    r_ij = rmin
+    stress = max(float(stress), 1.0)
+    force = stress * 2.0 * float(r.mean()) * box.thickness
+    kn_pre = contact.normal_prefactor * math.sqrt(r_ij)
+    overlap = (force / kn_pre) ** (2.0 / 3.0)
+    root = math.sqrt(r_ij * overlap)
+    kn = contact.normal_prefactor * root
+    ks = contact.tangential_prefactor * root
+    w_n = math.sqrt(1.5 * kn / m_red)
+    w_t = math.sqrt(3.5 * ks / m_red)
+    period = 2.0 * math.pi / max(w_n, w_t)
+    return {
+        "dt": safety * period,
+        "period": period,
+        "contact_time": math.pi / w_n,
+        "overlap": overlap,
+        "safety": safety,
+        "stress": stress,
+    }
+
+
+class Model:
+    """Grains between rough walls, optionally filled with pore fluid.
+
+    Args:
+        grains: the grains (free and wall blocks), modified in place as the model runs.
+        box: periodic length, wall lines, out-of-plane thickness h.
+        contact: contact law and grain material (Eqs. 4–7).
+        walls: loading of the top wall (σ_n [Pa], V_sh [m/s]).
+        fluid: a :class:`poregrain.fluid.PoreFluid`, or ``None`` for dry grains.
+        gravity: (g_x, g_y) [m/s²]; default none (the paper's shear runs have no gravity).
+        buoyancy: with a fluid, gravity acts with ρ_s − ρ_f (P is the excess pressure).
+        skin: Verlet skin [m]; default 0.1 mean diameter.
+        overlap_limit: a contact overlapping more than this fraction of the smaller radius
+            stops the run as unstable.
+        parallel: use the multi-threaded kernels.
+        drag: background drag rate [1/s] (packing preparation only).
+    """
+
+    def __init__(self, grains: GrainState, box: Box, contact: HertzMindlin | None = None,
+                 walls: ShearWalls | None = None, fluid=None,
+                 gravity: tuple[float, float] = (0.0, 0.0), buoyancy: bool = True,
+                 skin: float | None = None, overlap_limit: float = 0.2,
+                 parallel: bool = False, drag: float = 0.0) -> None:
+        self.state = grains
+        self.box = box
+        self.contact = contact or HertzMindlin(density=grains.density)
+        self.walls = walls or ShearWalls()
+        self.gravity = (float(gravity[0]), float(gravity[1]))
+        self.buoyancy = bool(buoyancy)
+        self.overlap_limit = float(overlap_limit)
+        self.parallel = bool(parallel)
+        self.drag = float(drag)
+        n = grains.n
+        mean_d = 2.0 * float(grains.radius[: grains.n_free].mean()) if grains.n_free else 1e-3
+        self.mean_diameter = mean_d
+        self.skin = float(skin) if skin is not None else 0.1 * mean_d
+        self.pairs = PairList(n, self.skin)
+        self.force = np.zeros((n, 2))
+        self.torque = np.zeros(n)
+        self.ext = np.zeros((n, 2))
+        self.disp = np.zeros((n, 2))
+        self.d2buf = np.zeros(n)
+        self.info = np.zeros(2, dtype=np.int64)
+        self.wall = np.zeros(10)
+        self.wall[0] = box.y_bottom
+        self.wall[1] = box.y_top
+        self.steps = 0
+        self.fluid = None
+        if fluid is not None:
+            from .fluid.field import FluidField
+
+            self.fluid = FluidField(fluid, box.length, box.y_bottom, box.y_top, mean_d)
+        self._pack()
+        self._rebuild()
+        if self.fluid is not None:
+            self.fluid.initialize(self)
+
+    # ------------------------------------------------------------------ setup
+    @property
+    def top_wall_mass(self) -> float:
+        """Mass of the top wall [kg] (default: its grains as full spheres)."""
+        if self.walls.wall_mass is not None:
+            return float(self.walls.wall_mass)
+        return float(self.state.mass[self.state.top].sum())
+
+    def _pack(self) -> None:
+        c = self.contact
+        s = self.state
+        gx, gy = self.gravity
+        if self.fluid is not None and self.buoyancy:
+            factor = 1.0 - self.fluid.params.density / s.density
+            gx, gy = gx * factor, gy * factor
+        r_max = float(s.radius.max())
+        self.rp = np.array([
+            c.normal_prefactor, c.tangential_prefactor, c.damping, c.friction,
+            self.box.length, self.walls.normal_stress, self.box.area, self.walls.shear_velocity,
+            self.top_wall_mass, gx, gy, self.overlap_limit, (0.5 * self.skin) ** 2,
+            self.box.y_bottom - 2.0 * r_max, 2.0 * r_max, self.drag,
+            self.walls.max_compaction_speed,
+        ])
+        self.ip = np.array([c.damping_code, s.n_free, s.n_bottom, s.n_top, self.walls.top_code],
+                           dtype=np.int64)
+        self.pair_buf = np.zeros((self.pairs.capacity, 4))
+        if self.pairs.m:
+            self._pair_constants()
+
+    def set_contact(self, contact: HertzMindlin) -> None:
+        """Swap the contact law (e.g. friction after preparation)."""
+        self.contact = contact
+        self._pack()
+
+    def set_walls(self, walls: ShearWalls) -> None:
+        self.walls = walls
+        self._pack()
+
+    def set_drag(self, drag: float) -> None:
+        self.drag = float(drag)
+        self._pack()
+
+    def _rebuild(self) -> None:
+        s = self.state
+        self.pairs.rebuild(s.position, s.radius, s.n_free, self.box.length)
+        self.disp[:] = 0.0
+        self._pair_constants()
+
+    def _pair_constants(self) -> None:
+        s = self.state
+        p = self.pairs
+        c = self.contact
+        engine.pair_constants(p.pair_i, p.pair_j, p.m, s.radius, s.inv_mass, c.normal_prefactor,
+                              c.tangential_prefactor, c.damping, c.damping_code, p.pconst)
+        if self.pair_buf.shape[0] < p.capacity:
+            self.pair_buf = np.zeros((p.capacity, 4))
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, dt: float) -> None:
+        """One time step of ``dt`` [s]: grains (Eqs. 8, 9) then, with a fluid, Φ and u_s to
+        the grid, P by ADI (Eq. 15) and ∇P/(1−Φ) back for the next step."""
+        self.advance(1, dt)
+
+    def advance(self, n_steps: int, dt: float) -> int:
+        """Run ``n_steps`` steps of ``dt`` [s] in compiled code; returns ``n_steps``.
+
+        Raises:
+            InstabilityError: NaN, a grain leaving the layer, or an overlap beyond
+                ``overlap_limit`` of the smaller radius; the message names the step, the
+                grain and the likely cause.
+        """
+        done = 0
+        s = self.state
+        p = self.pairs
+        while done < n_steps:
+            todo = n_steps - done
+            if self.fluid is not None:
+                k = self.fluid.advance(self, todo, dt)
+            elif self.parallel:
+                k = engine.advance_dry_parallel(
+                    todo, dt, s.position, s.velocity, s.omega, s.inv_mass, s.inv_inertia,
+                    p.pair_i, p.pair_j, p.spring, p.pconst, p.m, self.disp, self.force,
+                    self.torque, self.ext, self.rp, self.ip, self.wall, self.info,
+                    self.pair_buf, p.start, p.entries, self.d2buf,
+                )
+            else:
+                k = engine.advance_dry(
+                    todo, dt, s.position, s.velocity, s.omega, s.inv_mass, s.inv_inertia,
+                    p.pair_i, p.pair_j, p.spring, p.pconst, p.m, self.disp, self.force,
+                    self.torque, self.ext, self.rp, self.ip, self.wall, self.info,
+                )
+            done += k
+            self.steps += k
+            status = int(self.info[0])
+            if status == engine.REBUILD:
+                self._rebuild()
+            elif status != engine.OK:
+                self.box.y_top = float(self.wall[1])
+                raise self._diagnose(status, int(self.info[1]), dt)
+        self.box.y_top = float(self.wall[1])
+        return done
+
+    def _diagnose(self, status: int, index: int, dt: float) -> InstabilityError:
+        tstep = time_step(self.contact, self.state, self.box, self.walls.normal_stress, 1.0)
+        hint = (f"dt = {dt:.3e} s against a fastest contact period of {tstep['period']:.3e} s "
+                f"(dt/period = {dt / tstep['period']:.3f}; stable runs use <= 0.1)")
+        if status == engine.NAN:
+            msg = f"NaN in the position of grain {index}; likely cause: time step too large ({hint})"
+            return InstabilityError(msg, step=self.steps, grain=index, cause="time step")
+        if status == engine.ESCAPE:
+            y = self.state.position[index, 1]
+            msg = (f"grain {index} left the layer (y = {y:.4e} m, walls at "
+                   f"{self.wall[0]:.4e} and {self.wall[1]:.4e} m); likely cause: time step or "
+                   f"a too soft contact for the load ({hint})")
+            return InstabilityError(msg, step=self.steps, grain=index, cause="escape")
+        if index >= 0:
+            i, j = int(self.pairs.pair_i[index]), int(self.pairs.pair_j[index])
+            grain = i
+            where = f"between grains {i} and {j}"
+        else:
+            grain = -1
+            where = "at some contact"
+        msg = (f"overlap beyond {self.overlap_limit:.0%} of the smaller radius {where}; "
+               f"likely cause: time step too large or stiffness too low for σ_n ({hint})")
+        return InstabilityError(msg, step=self.steps, grain=grain, cause="overlap")
+
+    def check(self) -> None:
+        """Check the state for NaN or grains outside the layer (cheap; run on a schedule)."""
+        s = self.state
+        pos = s.position[: s.n_free]
+        if not np.isfinite(pos).all() or not np.isfinite(s.velocity).all():
+            bad = int(np.nonzero(~np.isfinite(pos).all(axis=1))[0][0]) if not np.isfinite(
+                pos).all() else -1
+            raise InstabilityError(f"NaN in the grain state (grain {bad}) at step {self.steps}",
+                                   step=self.steps, grain=bad, cause="nan")
+        if self.fluid is not None:
+            self.fluid.check(self)
+
+    # ------------------------------------------------------------------ measurements
+    def stable_dt(self, safety: float = 0.1, stress: float | None = None) -> float:
+        """Stable time step [s] (see :func:`time_step`)."""
+        stress = self.walls.normal_stress if stress is None else stress
+        return time_step(self.contact, self.state, self.box, stress, safety)["dt"]
+
+    def contact_forces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(pairs (M, 2), normal force (M,) [N], tangential force (M,) [N]) of touching pairs."""
+        s = self.state
+        p = self.pairs
+        fn, ft = engine.pair_forces(s.position, s.velocity, s.omega, p.pair_i, p.pair_j,
+                                    p.spring, p.pconst, p.m, self.rp, self.ip)
+        touching = fn > 0.0
+        pairs = np.stack([p.pair_i[: p.m], p.pair_j[: p.m]], axis=1)[touching]
+        return pairs, fn[touching], ft[touching]
+
+    def diagnostics(self) -> dict[str, float]:
+        """Scalars of the time series (SI units): porosity [-], wall_height [m],
+        shear_stress τ [Pa], normal_stress (contacts on the top wall) [Pa], friction
+        μ_a = τ/σ_n [-], coordination [-], kinetic_energy [J]; with a fluid also
+        pressure_mean/min/max [Pa] and porosity_rate [1/s]."""
+        s = self.state
+        area = self.box.area
+        sigma = self.walls.normal_stress
+        tau = -self.wall[4] / area
+        pairs, fn, _ = self.contact_forces()
+        nf = s.n_free
+        if nf:
+            ends = pairs.ravel()
+            coord = float(np.count_nonzero(ends < nf)) / nf
+        else:
+            coord = 0.0
+        v = s.velocity[:nf]
+        ke = 0.5 * float((s.mass[:nf] * (v**2).sum(axis=1)).sum())
+        ke += 0.5 * float((s.inertia[:nf] * s.omega[:nf] ** 2).sum())
+        out = {
+            "porosity": layer_porosity(s, self.box),
+            "wall_height": self.box.height,
+            "shear_stress": tau,
+            "normal_stress": self.wall[5] / area,
+            "friction": tau / sigma if sigma > 0 else float("nan"),
+            "coordination": coord,
+            "kinetic_energy": ke,
+        }
+        if self.fluid is not None:
+            out.update(self.fluid.diagnostics())
+        return out
+
+    def contact_stress(self, pairs: np.ndarray, fn: np.ndarray) -> np.ndarray:
+        """Contact-borne mean normal stress of each grain [Pa]: Σ_c R_i F_n / (2 A_i h)."""
+        s = self.state
+        acc = np.zeros(s.n)
+        np.add.at(acc, pairs[:, 0], fn * s.radius[pairs[:, 0]])
+        np.add.at(acc, pairs[:, 1], fn * s.radius[pairs[:, 1]])
+        return acc / (2.0 * math.pi * s.radius**2 * self.box.thickness)
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Copies of the grain fields, contacts and (with a fluid) the grid fields."""
+        s = self.state
+        pairs, fn, ft = self.contact_forces()
+        out = {
+            "position": s.position.copy(),
+            "radius": s.radius.copy(),
+            "velocity": s.velocity.copy(),
+            "omega": s.omega.copy(),
+            "group": s.group.copy(),
+            "contact_stress": self.contact_stress(pairs, fn),
+            "contact_pairs": pairs.astype(np.int64),
+            "contact_normal_force": fn,
+            "contact_tangential_force": ft,
+            "box_length": np.float64(self.box.length),
+            "y_bottom": np.float64(self.box.y_bottom),
+            "y_top": np.float64(self.box.y_top),
+        }
+        if self.fluid is not None:
+            out.update(self.fluid.snapshot(self))
+        return out
+
+    # ------------------------------------------------------------------ state for restart
+    def get_state(self) -> dict:
+        """Everything needed to continue bit-identically."""
+        s = self.state
+        out = {
+            "position": s.position.copy(), "velocity": s.velocity.copy(),
+            "omega": s.omega.copy(), "radius": s.radius.copy(),
+            "blocks": np.array([s.n_free, s.n_bottom, s.n_top]), "density": s.density,
+            "wall": self.wall.copy(), "disp": self.disp.copy(), "ext": self.ext.copy(),
+            "box": np.array([self.box.length, self.box.y_bottom, self.box.y_top,
+                             self.box.thickness]),
+            "steps": self.steps,
+        }
+        out.update(self.pairs.get_state())
+        if self.fluid is not None:
+            out.update({f"fluid_{k}": v for k, v in self.fluid.get_state().items()})
+        return out
+
+    def set_state(self, state: dict) -> None:
+        s = self.state
+        if state["position"].shape != s.position.shape:
+            raise ValueError(
+                f"checkpoint has {state['position'].shape[0]} grains, model has {s.n}"
+            )
+        s.position[:] = state["position"]
+        s.velocity[:] = state["velocity"]
+        s.omega[:] = state["omega"]
+        self.wall[:] = state["wall"]
+        self.disp[:] = state["disp"]
+        self.ext[:] = state["ext"]
+        self.box.y_top = float(state["box"][2])
+        self.steps = int(state["steps"])
+        self.pairs.set_state(state)
+        self.force[:] = 0.0
+        self.torque[:] = 0.0
+        self._pair_constants()
+        if self.fluid is not None:
+            self.fluid.set_state(
+                {k[len("fluid_"):]: v for k, v in state.items() if k.startswith("fluid_")}
+            )
+
+    def describe(self) -> dict:
+        """Parameters of the model as plain data (for summaries)."""
+        out = {
+            "contact": asdict(self.contact),
+            "walls": asdict(self.walls),
+            "top_wall_mass": self.top_wall_mass,
+            "grains": {"n_free": self.state.n_free, "n_bottom": self.state.n_bottom,
+                       "n_top": self.state.n_top, "mean_diameter": self.mean_diameter},
+            "box": asdict(self.box),
+            "gravity": list(self.gravity),
+            "buoyancy": self.buoyancy,
+            "skin": self.skin,
+            "overlap_limit": self.overlap_limit,
+        }
+        if self.fluid is not None:
+            out["fluid"] = self.fluid.describe()
+        return out

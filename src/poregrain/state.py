@@ -1,0 +1,122 @@
+"""Model state: grains as a struct of arrays, and the box they live in.
+
+Shapes and units are documented per field; every array is contiguous float64 unless stated.
+Grains are ordered in three blocks (see ``docs/architecture.md``): free grains, bottom-wall
+half grains, top-wall half grains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FREE, BOTTOM_WALL, TOP_WALL = 0, 1, 2
+
+
+@dataclass
+class GrainState:
+    """Grains as a struct of arrays.
+
+    Args:
+        position: (N, 2) centre coordinates [m]; x wrapped into [0, Lx).
+        velocity: (N, 2) translational velocity [m/s].
+        omega: (N,) spin about the out-of-plane axis [rad/s].
+        radius: (N,) radius [m].
+        density: solid density ρ_s [kg/m³] (grains are spheres moving in the plane).
+        n_free, n_bottom, n_top: sizes of the three blocks.
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    omega: np.ndarray
+    radius: np.ndarray
+    n_free: int
+    n_bottom: int
+    n_top: int
+    density: float = 2640.0
+    volume: np.ndarray = field(init=False)
+    mass: np.ndarray = field(init=False)
+    inertia: np.ndarray = field(init=False)
+    inv_mass: np.ndarray = field(init=False)
+    inv_inertia: np.ndarray = field(init=False)
+    group: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.position = np.ascontiguousarray(self.position, dtype=np.float64)
+        self.velocity = np.ascontiguousarray(self.velocity, dtype=np.float64)
+        self.omega = np.ascontiguousarray(self.omega, dtype=np.float64)
+        self.radius = np.ascontiguousarray(self.radius, dtype=np.float64)
+        n = self.radius.shape[0]
+        if self.n_free + self.n_bottom + self.n_top != n:
+            raise ValueError(
+                f"grain blocks {self.n_free}+{self.n_bottom}+{self.n_top} != {n} radii"
+            )
+        self.volume = 4.0 / 3.0 * np.pi * self.radius**3
+        self.mass = self.density * self.volume
+        self.inertia = 0.4 * self.mass * self.radius**2
+        self.inv_mass = np.zeros(n)
+        self.inv_inertia = np.zeros(n)
+        self.inv_mass[: self.n_free] = 1.0 / self.mass[: self.n_free]
+        self.inv_inertia[: self.n_free] = 1.0 / self.inertia[: self.n_free]
+        self.group = np.zeros(n, dtype=np.int8)
+        self.group[self.n_free : self.n_free + self.n_bottom] = 1
+        self.group[self.n_free + self.n_bottom :] = 2
+
+    @property
+    def n(self) -> int:
+        """Total number of grains, walls included."""
+        return int(self.radius.shape[0])
+
+    @property
+    def free(self) -> slice:
+        return slice(0, self.n_free)
+
+    @property
+    def bottom(self) -> slice:
+        return slice(self.n_free, self.n_free + self.n_bottom)
+
+    @property
+    def top(self) -> slice:
+        return slice(self.n_free + self.n_bottom, self.n)
+
+    def copy(self) -> GrainState:
+        """A deep copy (arrays copied)."""
+        return GrainState(
+            self.position.copy(),
+            self.velocity.copy(),
+            self.omega.copy(),
+            self.radius.copy(),
+            self.n_free,
+            self.n_bottom,
+            self.n_top,
+            self.density,
+        )
+
+
+@dataclass
+class Box:
+    """The periodic box between the walls.
+
+    Args:
+        length: periodic length L_x [m].
+        y_bottom: bottom wall line (centres of its half grains) [m].
+        y_top: top wall line [m].
+        thickness: out-of-plane thickness h = ΣV_i/ΣA_i of the free grains [m]; converts
+            2D areas to 3D volumes and forces to stresses (stress = force / (L_x h)).
+    """
+
+    length: float
+    y_bottom: float
+    y_top: float
+    thickness: float
+
+    @property
+    def height(self) -> float:
+        """Distance between the wall lines [m]."""
+        return self.y_top - self.y_bottom
+
+    @property
+    def area(self) -> float:
+        """Wall area L_x h that converts forces to stresses [m²]."""
+        return self.length * self.thickness
