@@ -72,7 +72,7 @@ class FakeModel:
                 pressure_mean=1e5 * np.sin(30 * t),
                 pressure_min=-2e5,
                 pressure_max=3e5,
-                porosity_rate=0.1 / np.cosh(t / 0.1) ** 2,
+                porosity_rate=0.1 / np.cosh(t / 0.1) ** 2 + 0.12 * np.cos(60 * t),
             )
         return {k: float(v) for k, v in d.items()}
 
@@ -287,3 +287,67 @@ def test_resume_matches_unbroken_run(tmp_path, ended_by_checkpoint):
             assert (
                 fa["snapshots"][name].attrs["iteration"] == fb["snapshots"][name].attrs["iteration"]
             )
+
+
+# ---------------------------------------------------------------- with the real Simulation
+class SimModel(FakeModel):
+    """FakeModel speaking the Simulation's model protocol (time = steps * dt, exactly)."""
+
+    dt = 1e-3
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.steps = 0
+
+    def advance(self, n_steps: int, dt: float) -> int:
+        self.steps += n_steps
+        self.time = self.steps * self.dt
+        return n_steps
+
+    def get_state(self) -> dict:
+        return {"steps": self.steps}
+
+    def set_state(self, state: dict) -> None:
+        self.steps = state["steps"]
+        self.time = self.steps * self.dt
+
+    def check(self) -> None:
+        pass
+
+
+def _real_run(directory, stop, checkpoints, pickup=False, checkpoint_at_end=False):
+    from poregrain.simulation import Simulation
+    from poregrain.write.checkpoint import Checkpointer
+
+    sim = Simulation(SimModel(), dt=1e-3, stop_iteration=stop, checkpoint_at_end=checkpoint_at_end)
+    sim.add(HDF5Writer(directory, schedule=7, snapshot_schedule=30, summary=False))
+    sim.add(Checkpointer(checkpoints, schedule=50))
+    sim.run(pickup=pickup)
+    return sim
+
+
+@pytest.mark.parametrize("checkpoint_at_end", [False, True])
+def test_real_simulation_resume_is_identical(tmp_path, checkpoint_at_end):
+    pytest.importorskip("poregrain.write.checkpoint")
+    _real_run(tmp_path / "a", 200, tmp_path / "ca")
+    ts = read_timeseries(tmp_path / "a")
+    assert ts["iteration"][0] == 0 and ts["iteration"][-1] == 200  # initial and last step
+    assert np.count_nonzero(ts["iteration"] == 200) == 1
+
+    # first leg stops at 120 (a forced row at 120); the latest checkpoint is at 100 or,
+    # with checkpoint_at_end, at 120 (and then the forced row must not survive the resume)
+    _real_run(tmp_path / "b", 120, tmp_path / "cb", checkpoint_at_end=checkpoint_at_end)
+    assert read_timeseries(tmp_path / "b")["iteration"][-1] == 120
+    _real_run(tmp_path / "b", 200, tmp_path / "cb", pickup=True)
+
+    a, b = read_timeseries(tmp_path / "a"), read_timeseries(tmp_path / "b")
+    assert set(a) == set(b)
+    for key in a:
+        np.testing.assert_array_equal(b[key], a[key])
+    with (
+        h5py.File(tmp_path / "a" / "output.h5") as fa,
+        h5py.File(tmp_path / "b" / "output.h5") as fb,
+    ):
+        its_a = [fa["snapshots"][n].attrs["iteration"] for n in sorted(fa["snapshots"])]
+        its_b = [fb["snapshots"][n].attrs["iteration"] for n in sorted(fb["snapshots"])]
+        assert its_a == its_b

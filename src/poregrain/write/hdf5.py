@@ -40,11 +40,14 @@ import json
 import math
 import os
 import time as _wall_time
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from poregrain.schedules import Schedule, as_schedule
 
 __all__ = [
     "DEFAULT_FILENAME",
@@ -161,26 +164,10 @@ def find_output(path: str | os.PathLike) -> Path:
 
 def _as_schedule(schedule: Any) -> Any:
     """An int means ``IterationInterval(n)`` (style rule 3)."""
-    if isinstance(schedule, int) and not isinstance(schedule, bool):
-        try:
-            from poregrain.schedules import IterationInterval
-        except ImportError:  # schedules module not available: minimal stand-in
-            return _EveryIteration(schedule)
-        return IterationInterval(schedule)
-    return schedule
+    return as_schedule(schedule)
 
 
-class _EveryIteration:
-    """Fallback for ``IterationInterval(n)``: fires when ``clock.iteration % n == 0``."""
-
-    def __init__(self, interval: int) -> None:
-        self.interval = int(interval)
-
-    def __call__(self, clock: Any) -> bool:
-        return clock.iteration % self.interval == 0
-
-
-class WriterSchedule:
+class WriterSchedule(Schedule):
     """Schedule of an :class:`HDF5Writer`: fires when the time-series or the snapshot
     schedule fires, and remembers which of them did.
 
@@ -208,21 +195,20 @@ class WriterSchedule:
     def _parts(self) -> list[Any]:
         return [s for s in (self.timeseries, self.snapshots) if s is not None]
 
-    def next_time(self, *args: Any, **kwargs: Any) -> float:
-        """Earliest ``next_time`` of the sub-schedules [s] (``inf`` if none has one)."""
-        times = [s.next_time(*args, **kwargs) for s in self._parts() if hasattr(s, "next_time")]
-        times = [t for t in times if t is not None]
-        return min(times) if times else math.inf
-
-    def steps_until_next(self, *args: Any, **kwargs: Any) -> int | float:
-        """Fewest steps until a sub-schedule fires (for chunked advancing)."""
-        steps = [
-            s.steps_until_next(*args, **kwargs)
-            for s in self._parts()
-            if hasattr(s, "steps_until_next")
-        ]
+    def steps_until(self, clock: Any, dt: float) -> int | None:
+        """Steps of ``dt`` until either sub-schedule fires, or ``None`` if unpredictable."""
+        steps = [s.steps_until(clock, dt) for s in self._parts()]
         steps = [n for n in steps if n is not None]
-        return min(steps) if steps else math.inf
+        return min(steps) if steps else None
+
+    def next_time(self) -> float | None:
+        """Earliest ``next_time()`` of the sub-schedules that have one [s], else ``None``."""
+        times = [s.next_time() for s in self._parts() if hasattr(s, "next_time")]
+        times = [t for t in times if t is not None]
+        return min(times) if times else None
+
+    def __repr__(self) -> str:
+        return f"WriterSchedule({self.timeseries!r}, snapshots={self.snapshots!r})"
 
     def get_state(self) -> dict:
         """State of both sub-schedules (for checkpoints)."""
@@ -486,8 +472,31 @@ class HDF5Writer:
         self._file.flush()
 
     def finalize(self, simulation: Any) -> None:
-        """Flush and close the file; write ``summary.json`` next to it if asked."""
+        """Write the final step if not yet written, close, and write ``summary.json``.
+
+        The last step is always written: if the run ended on a step where only the
+        snapshot schedule fired, the time-series row of that step is added here (and a
+        snapshot, if snapshots are scheduled, when only the row was written).
+        """
         if self._file is not None:
+            iteration = int(simulation.clock.iteration)
+            want_row = self._last_row_iteration != iteration
+            want_snapshot = (
+                self.schedule.snapshots is not None and self._last_snapshot_iteration != iteration
+            )
+            try:
+                if want_row:
+                    self._append_row(
+                        simulation.clock.time, iteration, self._values(simulation.model)
+                    )
+                    self._forced_row = True
+                if want_snapshot:
+                    self._write_snapshot(
+                        simulation.clock.time, iteration, simulation.model.snapshot()
+                    )
+                    self._forced_snapshot = True
+            except Exception as error:  # a broken model must not lose the file
+                warnings.warn(f"HDF5Writer: final step not written: {error}", stacklevel=2)
             self._file.flush()
             self._file.close()
             self._file = None
@@ -513,8 +522,8 @@ class HDF5Writer:
 
     # ------------------------------------------------------------------ checkpoints
     def get_state(self) -> dict:
-        """What a checkpoint needs to resume this writer: rows and snapshots written,
-        the last written iterations, and the schedules' state."""
+        """What a checkpoint needs to resume this writer: rows and snapshots written and
+        the last written iterations (the ``Simulation`` saves :attr:`schedule`'s state)."""
         return {
             "rows": self._rows,
             "n_snapshots": self._n_snapshots,
@@ -522,7 +531,6 @@ class HDF5Writer:
             "last_snapshot_iteration": self._last_snapshot_iteration,
             "forced_row": self._forced_row,
             "forced_snapshot": self._forced_snapshot,
-            "schedule": self.schedule.get_state(),
         }
 
     def set_state(self, state: Mapping) -> None:
@@ -552,7 +560,6 @@ class HDF5Writer:
             self._last_row_iteration = None
         if state.get("forced_snapshot"):
             self._last_snapshot_iteration = None
-        self.schedule.set_state(state.get("schedule", {}))
 
     def __getstate__(self) -> dict:  # picklable: drop the open file handle
         state = self.__dict__.copy()

@@ -1,0 +1,125 @@
+"""Stacked time-series panels in the style of Goren et al. (2011), Figs. 8 and 11."""
+
+from __future__ import annotations
+
+import os
+import string
+from pathlib import Path
+
+import numpy as np
+
+from poregrain.plot._common import LABELS, new_figure, save, smoothed_derivative
+
+__all__ = ["plot_timeseries"]
+
+
+def _snapshot_times(directory: str | os.PathLike) -> np.ndarray:
+    from poregrain.write.hdf5 import _h5py, find_output
+
+    with _h5py().File(find_output(directory), "r") as f:
+        snaps = f.get("snapshots")
+        if snaps is None:
+            return np.zeros(0)
+        return np.array([snaps[n].attrs["time"] for n in sorted(snaps)], dtype=float)
+
+
+def plot_timeseries(
+    directory: str | os.PathLike,
+    out: str | os.PathLike | None = None,
+    smooth: float | None = None,
+    invert_pressure: bool = False,
+    mark_snapshots: bool = True,
+    extra: tuple[str, ...] = (),
+) -> Path:
+    """Stacked panels of the system averages against time [s].
+
+    Panels, top to bottom: mean porosity Φ̄(t); its rate dΦ̄/dt [1/s], the derivative of Φ̄
+    after a centred moving average over ``smooth`` seconds (the model's instantaneous
+    ``porosity_rate``, when stored, is drawn faintly behind it); mean excess pore pressure
+    P̄(t) [MPa], only if the run has fluid; apparent friction μ_a = τ/σ_n(t), with μ_a = 0
+    dashed (below it the layer is liquefied, section 5.1); then any ``extra`` diagnostics.
+    Snapshot times are marked with letters a, b, c... as the framed letters of Fig. 11.
+
+    Args:
+        directory: run folder holding ``output.h5`` (or the file itself).
+        out: image path; default ``<run folder>/figures/timeseries.png``.
+        smooth: smoothing width of the derivative [s]; default 2 % of the run.
+        invert_pressure: draw P̄ increasing downwards, as in the paper's Figs. 11, 13, 16.
+        mark_snapshots: mark the snapshot times (up to 26 of them).
+        extra: further diagnostics to add as panels, e.g. ``("wall_height",)``.
+
+    Returns:
+        The written image path.
+    """
+    from poregrain.write.hdf5 import find_output, read_timeseries
+
+    ts = read_timeseries(directory)
+    time = np.asarray(ts.get("time", np.zeros(0)), dtype=float)
+    panels: list[str] = ["porosity", "porosity_derivative"]
+    if "pressure_mean" in ts:
+        panels.append("pressure_mean")
+    panels.append("friction")
+    panels += [name for name in extra if name in ts]
+    panels = [p for p in panels if p in ts or p == "porosity_derivative" and "porosity" in ts]
+
+    fig = new_figure(8.0, 1.7 * len(panels) + 0.8)
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, name in zip(axes, panels):
+        if name == "porosity_derivative":
+            if "porosity_rate" in ts:
+                ax.plot(time, ts["porosity_rate"], color="0.75", lw=0.6, label="model")
+            rate = smoothed_derivative(time, ts["porosity"], smooth)
+            ax.plot(time, rate, color="C0", lw=1.2, label="smoothed")
+            ax.axhline(0.0, color="0.5", lw=0.6, ls=":")
+            ax.set_ylabel(LABELS["porosity_rate"][0])
+            if "porosity_rate" in ts:
+                ax.legend(loc="upper right", fontsize=7, frameon=False)
+            continue
+        label, scale = LABELS.get(name, (name, 1.0))
+        colour = {"pressure_mean": "C2", "friction": "C0"}.get(name, "C0")
+        ax.plot(time, np.asarray(ts[name], dtype=float) * scale, color=colour, lw=1.0)
+        ax.set_ylabel(label)
+        low, high = ax.get_ylim()
+        if name in ("friction", "pressure_mean") and low <= 0.0 <= high:
+            # μ_a = 0: liquefaction threshold; P̄ = 0: hydrostatic. Drawn only when in view.
+            ax.axhline(0.0, color="0.4", lw=0.6, ls="--" if name == "friction" else ":")
+            ax.set_ylim(low, high)
+        if name == "pressure_mean" and invert_pressure:
+            ax.invert_yaxis()
+    for ax, letter in zip(axes, string.ascii_lowercase):
+        ax.text(
+            0.01,
+            0.92,
+            f"({letter})",
+            transform=ax.transAxes,
+            va="top",
+            fontsize=9,
+            bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 1.0},
+        )
+        ax.grid(alpha=0.25, lw=0.5)
+    axes[-1].set_xlabel("time [s]")
+    if time.size:
+        axes[-1].set_xlim(time[0], time[-1])
+
+    if mark_snapshots:
+        times = _snapshot_times(directory)
+        if 0 < times.size <= 26:
+            top = axes[0]
+            for t, letter in zip(times, string.ascii_lowercase):
+                for ax in axes:
+                    ax.axvline(t, color="0.6", lw=0.5, ls=":")
+                top.annotate(
+                    letter,
+                    (t, 1.0),
+                    xycoords=("data", "axes fraction"),
+                    xytext=(0, 3),
+                    textcoords="offset points",
+                    ha="center",
+                    va="bottom",
+                    fontsize=8,
+                    bbox={"boxstyle": "square,pad=0.15", "fc": "white", "ec": "0.3", "lw": 0.6},
+                )
+    fig.align_ylabels(axes)
+    if out is None:
+        out = find_output(directory).parent / "figures" / "timeseries.png"
+    return save(fig, out)
