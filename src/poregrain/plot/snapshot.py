@@ -51,8 +51,12 @@ def figure_size(snapshot: dict[str, Any], width: float = 10.0) -> tuple[float, f
     lx = float(snapshot.get("box_length") or np.ptp(position[:, 0]) + 2 * radius.max())
     y0 = float(np.min(position[:, 1] - radius))
     y1 = float(np.max(position[:, 1] + radius))
-    panel = float(np.clip((width - 1.6) * (y1 - y0) / lx, 1.2, 8.0))
     n_panels = 2 if "pressure" in snapshot and "grid_x" in snapshot else 1
+    aspect = (y1 - y0) / lx
+    max_panel = 9.0 / n_panels
+    if (width - 1.6) * aspect > max_panel:  # tall layer: narrower figure, not empty margins
+        width = max(3.0, max_panel / aspect + 1.6)
+    panel = float(np.clip((width - 1.6) * aspect, 1.2, max_panel))
     return width, n_panels * panel + 0.5 * n_panels + 0.4
 
 

@@ -429,6 +429,9 @@ class HDF5Writer:
                     group.attrs[name] = float(value)
                 continue
             array = np.asarray(value)
+            if array.dtype == object or array.dtype.kind in "OV":
+                warnings.warn(f"HDF5Writer: snapshot field {name!r} skipped", stacklevel=3)
+                continue
             kwargs = {}
             if self.compression and array.size >= 1024:
                 kwargs = {"compression": self.compression}

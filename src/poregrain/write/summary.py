@@ -168,6 +168,7 @@ def write_summary(
         with os.fdopen(fd, "w") as f:
             json.dump(_clean(record), f, indent=2, sort_keys=False)
             f.write("\n")
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a summary is meant to be read
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
