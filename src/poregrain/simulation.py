@@ -318,7 +318,9 @@ class Simulation:
 
         Stop criteria and the instability check are on by default; a ``RuntimeWarning`` is
         issued when nothing would stop the run. If ``stop_time`` is not a multiple of ``dt``
-        the last step is cut short so that ``clock.time == stop_time`` exactly.
+        the last step is cut short so that ``clock.time == stop_time`` exactly (continuing
+        from there follows a different time grid than a run that never stopped there; restart
+        after ``stop_iteration``, ``wall_time_limit``, a signal or a crash is bit-identical).
 
         **Instability.** On :class:`~poregrain.errors.InstabilityError` (from ``advance`` or
         ``check``) each checkpointer writes the last state that passed ``model.check()``,

@@ -129,7 +129,7 @@ def _digest(tree: bytes, arrays: dict[str, np.ndarray]) -> str:
     sha = hashlib.sha256()
     sha.update(tree)
     for key in sorted(arrays):
-        array = np.ascontiguousarray(arrays[key])
+        array = np.asarray(arrays[key], order="C")
         sha.update(key.encode())
         sha.update(array.dtype.str.encode())
         sha.update(repr(array.shape).encode())
@@ -190,7 +190,7 @@ def write_checkpoint(
     target = checkpoint_path(root, payload["clock"]["iteration"])
     arrays: dict[str, np.ndarray] = {}
     tree = json.dumps(_encode(payload, arrays, "payload"), separators=(",", ":")).encode()
-    members = {f"array_{k}": np.ascontiguousarray(v) for k, v in arrays.items()}
+    members = {f"array_{k}": np.asarray(v, order="C") for k, v in arrays.items()}
     members[_TREE] = np.frombuffer(tree, dtype=np.uint8)
     members[_SHA] = np.frombuffer(_digest(tree, arrays).encode(), dtype=np.uint8)
     fd, tmp_name = tempfile.mkstemp(prefix=_TMP_PREFIX, suffix=_TMP_SUFFIX, dir=root)
