@@ -213,3 +213,36 @@ def test_restart_is_bit_identical():
     b = advance(10, 20)
     assert np.array_equal(pa, f.pressure)
     assert all(x[0] == y[0] and x[1] == y[1] and np.array_equal(x[2], y[2]) for x, y in zip(a, b))
+
+
+def test_fluid_step_callable_from_compiled_loop_and_packing():
+    """The grain engine calls fluid_step from its own @njit loop with FluidField.arrays()."""
+    from numba import njit
+
+    from poregrain.fluid import PartiallyDrained, pack_parameters
+    from poregrain.fluid import kernels as K
+
+    @njit
+    def engine_loop(n, P, phi, phi_prev, work, ip, rp, pos, vel, radius, volume, n_free,
+                    n_bottom, Lx, yb, yt, h, dt, force):  # fmt: skip
+        fb = 0.0
+        for _ in range(n):
+            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos, vel, radius, volume,
+                                  n_free, n_bottom, Lx, yb, yt, h, dt, force)  # fmt: skip
+        return fb
+
+    lat = make_lattice()
+    bc = PartiallyDrained(permeability=1e-12, thickness=1e-3, pressure=2.0)
+    f = field_for(lat, bottom=bc, top=Undrained())
+    ip, rp = pack_parameters(f.fluid, f.nx, f.ny)
+    assert ip[K.IP_BC_BOTTOM] == K.BC_PARTIAL and ip[K.IP_BC_TOP] == K.BC_UNDRAINED
+    assert rp[K.RP_COND_BOTTOM] == pytest.approx(1e-12 / (1e-3 * 1e-3))
+    assert rp[K.RP_PB_BOTTOM] == 2.0
+    f.initialize(lat["pos"], lat["radius"], lat["n_free"], lat["n_bottom"])
+    force = np.zeros_like(lat["pos"])
+    fb = engine_loop(5, *f.arrays(), lat["pos"], lat["vel"], lat["radius"], lat["volume"],
+                     lat["n_free"], lat["n_bottom"], lat["Lx"], 0.0, lat["y_top"],
+                     lat["thickness"], 1e-6, force)  # fmt: skip
+    # the bottom reservoir at 2 Pa leaks in through the boundary layer: P rises toward 2 Pa
+    assert 0.0 < f.pressure.mean() < 2.0 and fb < 0.0
+    assert f.work[K.W_N_SOLVES] == 5

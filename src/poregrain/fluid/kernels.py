@@ -124,23 +124,32 @@ def clip(v, lo, hi):
 
 
 @njit(inline="always")
-def node_weights(x, y, nx, ny, dx, dy, y_bottom):
+def node_weights(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
     """Bilinear weights s of Eq. 19 for a point (x, y) [m] on the node grid.
 
+    Args:
+        inv_dx, inv_dy: 1/dx, 1/dy [1/m].
+
     Returns (j0, j1, i0, i1, wx, wy): the point's weight on node (i, j) is
-    ``(1-wx)`` for j0, ``wx`` for j1, times ``(1-wy)`` for i0, ``wy`` for i1. x is periodic;
-    y is clamped to the wall lines.
+    ``(1-wx)`` for j0, ``wx`` for j1, times ``(1-wy)`` for i0, ``wy`` for i1. x is periodic
+    (positions within one period of [0, Lx) are wrapped); y is clamped to the wall lines.
     """
-    fx = x / dx
+    fx = x * inv_dx
     fl = np.floor(fx)
     wx = fx - fl
-    j0 = int(fl) % nx
-    if j0 < 0:
+    j0 = int(fl)
+    if j0 >= nx:
+        j0 -= nx
+    elif j0 < 0:
         j0 += nx
     j1 = j0 + 1
     if j1 == nx:
         j1 = 0
-    fy = clip((y - y_bottom) / dy, 0.0, ny - 1.0)
+    fy = (y - y_bottom) * inv_dy
+    if fy < 0.0:
+        fy = 0.0
+    elif fy > ny - 1.0:
+        fy = ny - 1.0
     i0 = int(fy)
     if i0 > ny - 2:
         i0 = ny - 2
@@ -161,20 +170,22 @@ def deposit_solid_area(As, As_wall, pos, radius, n_free, n_bottom, Lx, y_bottom,
     ny, nx = As.shape
     dx = Lx / nx
     dy = (y_top - y_bottom) / (ny - 1)
+    idx = 1.0 / dx
+    idy = 1.0 / dy
     As[:, :] = 0.0
     As_wall[:, :] = 0.0
     n = pos.shape[0]
     for p in range(n):
         a = np.pi * radius[p] * radius[p]
         if p < n_free:
-            j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, dx, dy, y_bottom)
+            j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, idx, idy, y_bottom)
             As[i0, j0] += (1.0 - wx) * (1.0 - wy) * a
             As[i0, j1] += wx * (1.0 - wy) * a
             As[i1, j0] += (1.0 - wx) * wy * a
             As[i1, j1] += wx * wy * a
         else:
             row = 0 if p < n_free + n_bottom else ny - 1
-            j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], y_bottom, nx, ny, dx, dy, y_bottom)
+            j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], y_bottom, nx, ny, idx, idy, y_bottom)
             As_wall[row, j0] += (1.0 - wx) * 0.5 * a
             As_wall[row, j1] += wx * 0.5 * a
 
@@ -225,6 +236,8 @@ def solid_velocity(
     ny, nx = ux_num.shape
     dx = Lx / nx
     dy = (y_top - y_bottom) / (ny - 1)
+    idx = 1.0 / dx
+    idy = 1.0 / dy
     n = pos.shape[0]
     n_wall0 = n_free + n_bottom
     v_bottom = vel[n_free, 1] if n_bottom > 0 else 0.0
@@ -244,7 +257,7 @@ def solid_velocity(
         vx = vel[p, 0]
         vy = vel[p, 1]
         # u_x: x staggered by dx/2, y on node rows
-        j0, j1, i0, i1, wx, wy = node_weights(x - 0.5 * dx, y, nx, ny, dx, dy, y_bottom)
+        j0, j1, i0, i1, wx, wy = node_weights(x - 0.5 * dx, y, nx, ny, idx, idy, y_bottom)
         w = (1.0 - wx) * (1.0 - wy) * a
         ux_num[i0, j0] += w * vx
         ux_den[i0, j0] += w
@@ -258,7 +271,7 @@ def solid_velocity(
         ux_num[i1, j1] += w * vx
         ux_den[i1, j1] += w
         # u_y: x on node columns, y staggered by dy/2 (rows 0..ny-2)
-        j0, j1, i0, i1, wx, wy = node_weights(x, y_bottom, nx, ny, dx, dy, y_bottom)
+        j0, j1, i0, i1, wx, wy = node_weights(x, y_bottom, nx, ny, idx, idy, y_bottom)
         fy = clip((y - y_bottom) / dy, 0.0, ny - 1.0) - 0.5
         k0 = int(np.floor(fy))
         wy = fy - k0
@@ -334,35 +347,44 @@ def permeability_field(perm, phi, kc, use_floor, k_floor, use_cap, k_cap):
 
 @njit(cache=True)
 def thomas(a, b, c, d, x, cp, n):
-    """Solve the tridiagonal system a_i x_{i-1} + b_i x_i + c_i x_{i+1} = d_i (i < n)."""
-    beta = b[0]
-    x[0] = d[0] / beta
+    """Solve the tridiagonal system a_i x_{i-1} + b_i x_i + c_i x_{i+1} = d_i (i < n).
+
+    ``cp`` is scratch (n). One division per row.
+    """
+    inv = 1.0 / b[0]
+    x[0] = d[0] * inv
     for i in range(1, n):
-        cp[i] = c[i - 1] / beta
-        beta = b[i] - a[i] * cp[i]
-        x[i] = (d[i] - a[i] * x[i - 1]) / beta
+        cp[i] = c[i - 1] * inv
+        inv = 1.0 / (b[i] - a[i] * cp[i])
+        x[i] = (d[i] - a[i] * x[i - 1]) * inv
     for i in range(n - 2, -1, -1):
         x[i] -= cp[i + 1] * x[i + 1]
 
 
 @njit(cache=True)
-def cyclic_thomas(a, b, c, d, x, bb, u, z, cp, n):
-    """Solve the periodic tridiagonal system (corners a_0 -> x_{n-1}, c_{n-1} -> x_0), n >= 3.
-
-    Sherman–Morrison on top of `thomas` (Numerical Recipes' ``cyclic``).
+def cyclic_thomas(a, b, c, d, x, z, cp, n):
+    """Solve the periodic tridiagonal system a_i x_{i-1} + b_i x_i + c_i x_{i+1} = d_i with
+    x_{-1} = x_{n-1}, x_n = x_0 (n >= 3), by Sherman–Morrison (Numerical Recipes' ``cyclic``):
+    both right-hand sides (d and the rank-one vector u) share one forward elimination.
+    ``z``, ``cp`` are scratch (n); ``b`` is not modified.
     """
     alpha = c[n - 1]
     beta = a[0]
     gamma = -b[0]
-    for i in range(n):
-        bb[i] = b[i]
-        u[i] = 0.0
-    bb[0] = b[0] - gamma
-    bb[n - 1] = b[n - 1] - alpha * beta / gamma
-    thomas(a, bb, c, d, x, cp, n)
-    u[0] = gamma
-    u[n - 1] = alpha
-    thomas(a, bb, c, u, z, cp, n)
+    # modified diagonal: b0 - gamma, b_{n-1} - alpha beta / gamma; rhs u = (gamma, 0.., alpha)
+    inv = 1.0 / (b[0] - gamma)
+    x[0] = d[0] * inv
+    z[0] = gamma * inv
+    for i in range(1, n):
+        cp[i] = c[i - 1] * inv
+        bi = b[i] - alpha * beta / gamma if i == n - 1 else b[i]
+        inv = 1.0 / (bi - a[i] * cp[i])
+        x[i] = (d[i] - a[i] * x[i - 1]) * inv
+        ui = alpha if i == n - 1 else 0.0
+        z[i] = (ui - a[i] * z[i - 1]) * inv
+    for i in range(n - 2, -1, -1):
+        x[i] -= cp[i + 1] * x[i + 1]
+        z[i] -= cp[i + 1] * z[i + 1]
     fact = (x[0] + beta * x[n - 1] / gamma) / (1.0 + z[0] + beta * z[n - 1] / gamma)
     for i in range(n):
         x[i] -= fact * z[i]
@@ -396,7 +418,8 @@ def implicit_diffusion(
     with face transmissibilities ``T = (k_f/η)·(face length)/(node distance)`` and harmonic
     face permeabilities ``k_f``. Each sweep's matrix is an M-matrix, so the step is
     unconditionally stable, L-stable and monotone (no new extrema, no ringing) at any
-    diffusion number, and conserves Σ βΦA P exactly with zero-flux walls.
+    diffusion number, and conserves Σ βΦA P exactly with zero-flux walls. It is first order
+    in time (the price of monotonicity at diffusion numbers up to 1e6 and beyond).
 
     Boundary rows (control area dx·dy/2): drained → P = P_b; undrained → zero flux; partially
     drained → Robin, an extra conductance ``cond·dx`` [m²/(Pa s)] to the reservoir P_b.
@@ -416,42 +439,44 @@ def implicit_diffusion(
     c = line[2 * m : 3 * m]
     d = line[3 * m : 4 * m]
     x = line[4 * m : 5 * m]
-    bb = line[5 * m : 6 * m]
-    u = line[6 * m : 7 * m]
-    z = line[7 * m : 8 * m]
-    cp = line[8 * m : 9 * m]
+    z = line[5 * m : 6 * m]
+    cp = line[6 * m : 7 * m]
+    t = line[7 * m : 8 * m]
     if bc_bottom == BC_DRAINED:
         P[0, :] = p_bottom
     if bc_top == BC_DRAINED:
         P[ny - 1, :] = p_top
     # ---- x-sweep (periodic) ----
-    for i in range(ny):
-        if (i == 0 and bc_bottom == BC_DRAINED) or (i == ny - 1 and bc_top == BC_DRAINED):
-            continue
-        h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
-        geo = dt * h / (dx * eta)
-        for j in range(nx):
-            jp = j + 1 if j < nx - 1 else 0
-            jm = j - 1 if j > 0 else nx - 1
-            tr = geo * harmonic_mean(perm[i, j], perm[i, jp])
-            tl = geo * harmonic_mean(perm[i, j], perm[i, jm])
-            s = beta * phi[i, j] * dx * h
-            a[j] = -tl
-            c[j] = -tr
-            b[j] = s + tl + tr
-            d[j] = s * P[i, j]
-        if nx >= 3:
-            cyclic_thomas(a, b, c, d, x, bb, u, z, cp, nx)
+    if nx >= 3:
+        for i in range(ny):
+            if (i == 0 and bc_bottom == BC_DRAINED) or (i == ny - 1 and bc_top == BC_DRAINED):
+                continue
+            h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
+            geo = dt * h / (dx * eta)
+            sc = beta * dx * h
+            for j in range(nx):  # t[j]: face j -> j+1
+                jp = j + 1 if j < nx - 1 else 0
+                t[j] = geo * harmonic_mean(perm[i, j], perm[i, jp])
+            for j in range(nx):
+                tl = t[j - 1] if j > 0 else t[nx - 1]
+                s = sc * phi[i, j]
+                a[j] = -tl
+                c[j] = -t[j]
+                b[j] = s + tl + t[j]
+                d[j] = s * P[i, j]
+            cyclic_thomas(a, b, c, d, x, z, cp, nx)
             for j in range(nx):
                 P[i, j] = x[j]
     # ---- y-sweep ----
     geo = dt * dx / (dy * eta)
     for j in range(nx):
+        for i in range(ny - 1):  # t[i]: face i -> i+1
+            t[i] = geo * harmonic_mean(perm[i, j], perm[i + 1, j])
         for i in range(ny):
             h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
             s = beta * phi[i, j] * dx * h
-            tu = geo * harmonic_mean(perm[i, j], perm[i + 1, j]) if i < ny - 1 else 0.0
-            td = geo * harmonic_mean(perm[i, j], perm[i - 1, j]) if i > 0 else 0.0
+            tu = t[i] if i < ny - 1 else 0.0
+            td = t[i - 1] if i > 0 else 0.0
             a[i] = -td
             c[i] = -tu
             b[i] = s + td + tu
@@ -472,7 +497,7 @@ def implicit_diffusion(
             g = dt * cond_top * dx
             b[ny - 1] += g
             d[ny - 1] += g * p_top
-        thomas(a, b, c, d, x, bb, ny)
+        thomas(a, b, c, d, x, cp, ny)
         for i in range(ny):
             P[i, j] = x[i]
 
@@ -487,9 +512,13 @@ def apply_forcing(P, phi, phi_prev, div, dt, beta, forcing):
     """
     ny, nx = P.shape
     if forcing == FORCING_POROSITY_RATE:
+        inv_beta = 1.0 / beta
         for i in range(ny):
             for j in range(nx):
-                P[i, j] -= (log_odds(phi[i, j]) - log_odds(phi_prev[i, j])) / beta
+                p0 = phi_prev[i, j]
+                p1 = phi[i, j]
+                if p1 != p0:  # ln[Φ(1−Φ_prev)/(Φ_prev(1−Φ))]: one log per node
+                    P[i, j] -= np.log(p1 * (1.0 - p0) / (p0 * (1.0 - p1))) * inv_beta
     else:
         for i in range(ny):
             for j in range(nx):
@@ -529,8 +558,10 @@ def interpolate_to_grains(out, field, pos, n, Lx, y_bottom, y_top, scale):
     ny, nx = field.shape
     dx = Lx / nx
     dy = (y_top - y_bottom) / (ny - 1)
+    idx = 1.0 / dx
+    idy = 1.0 / dy
     for p in range(n):
-        j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, dx, dy, y_bottom)
+        j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, idx, idy, y_bottom)
         v = (
             (1.0 - wx) * (1.0 - wy) * field[i0, j0]
             + wx * (1.0 - wy) * field[i0, j1]
@@ -549,9 +580,11 @@ def grain_fluid_force(force_out, gx, gy, pos, volume, n_free, Lx, y_bottom, y_to
     ny, nx = gx.shape
     dx = Lx / nx
     dy = (y_top - y_bottom) / (ny - 1)
+    idx = 1.0 / dx
+    idy = 1.0 / dy
     n = force_out.shape[0]
     for p in range(n_free):
-        j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, dx, dy, y_bottom)
+        j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, idx, idy, y_bottom)
         w00 = (1.0 - wx) * (1.0 - wy)
         w01 = wx * (1.0 - wy)
         w10 = (1.0 - wx) * wy
