@@ -8,7 +8,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 import numpy as np
 
@@ -21,8 +21,9 @@ from .state import Box, GrainState
 from .walls.shear_walls import ShearWalls
 
 
-def time_step(contact: HertzMindlin, state: GrainState, box: Box, stress: float,
-              safety: float = 0.1) -> dict:
+def time_step(
+    contact: HertzMindlin, state: GrainState, box: Box, stress: float, safety: float = 0.1
+) -> dict:
     """Stable time step from the contact stiffness at the working stress.
 
     The contact force scale is ``F = σ d̄ h`` (the load on one grain column of width d̄);
@@ -66,7 +67,7 @@ class Model:
 
     Args:
         grains: the grains (free and wall blocks), modified in place as the model runs.
-        box: periodic length, wall lines, out-of-plane thickness h.
+        box: periodic length, wall lines, out-of-plane thickness h (copied).
         contact: contact law and grain material (Eqs. 4–7).
         walls: loading of the top wall (σ_n [Pa], V_sh [m/s]).
         fluid: a :class:`poregrain.fluid.PoreFluid`, or ``None`` for dry grains.
@@ -79,13 +80,22 @@ class Model:
         drag: background drag rate [1/s] (packing preparation only).
     """
 
-    def __init__(self, grains: GrainState, box: Box, contact: HertzMindlin | None = None,
-                 walls: ShearWalls | None = None, fluid=None,
-                 gravity: tuple[float, float] = (0.0, 0.0), buoyancy: bool = True,
-                 skin: float | None = None, overlap_limit: float = 0.2,
-                 parallel: bool = False, drag: float = 0.0) -> None:
+    def __init__(
+        self,
+        grains: GrainState,
+        box: Box,
+        contact: HertzMindlin | None = None,
+        walls: ShearWalls | None = None,
+        fluid=None,
+        gravity: tuple[float, float] = (0.0, 0.0),
+        buoyancy: bool = True,
+        skin: float | None = None,
+        overlap_limit: float = 0.2,
+        parallel: bool = False,
+        drag: float = 0.0,
+    ) -> None:
         self.state = grains
-        self.box = box
+        self.box = replace(box)  # the model moves the top wall: never mutate the caller's box
         self.contact = contact or HertzMindlin(density=grains.density)
         self.walls = walls or ShearWalls()
         self.gravity = (float(gravity[0]), float(gravity[1]))
@@ -134,15 +144,30 @@ class Model:
             factor = 1.0 - self.fluid.params.density / s.density
             gx, gy = gx * factor, gy * factor
         r_max = float(s.radius.max())
-        self.rp = np.array([
-            c.normal_prefactor, c.tangential_prefactor, c.damping, c.friction,
-            self.box.length, self.walls.normal_stress, self.box.area, self.walls.shear_velocity,
-            self.top_wall_mass, gx, gy, self.overlap_limit, (0.5 * self.skin) ** 2,
-            self.box.y_bottom - 2.0 * r_max, 2.0 * r_max, self.drag,
-            self.walls.max_compaction_speed,
-        ])
-        self.ip = np.array([c.damping_code, s.n_free, s.n_bottom, s.n_top, self.walls.top_code],
-                           dtype=np.int64)
+        self.rp = np.array(
+            [
+                c.normal_prefactor,
+                c.tangential_prefactor,
+                c.damping,
+                c.friction,
+                self.box.length,
+                self.walls.normal_stress,
+                self.box.area,
+                self.walls.shear_velocity,
+                self.top_wall_mass,
+                gx,
+                gy,
+                self.overlap_limit,
+                (0.5 * self.skin) ** 2,
+                self.box.y_bottom - 2.0 * r_max,
+                2.0 * r_max,
+                self.drag,
+                self.walls.max_compaction_speed,
+            ]
+        )
+        self.ip = np.array(
+            [c.damping_code, s.n_free, s.n_bottom, s.n_top, self.walls.top_code], dtype=np.int64
+        )
         self.pair_buf = np.zeros((self.pairs.capacity, 4))
         if self.pairs.m:
             self._pair_constants()
@@ -170,8 +195,18 @@ class Model:
         s = self.state
         p = self.pairs
         c = self.contact
-        engine.pair_constants(p.pair_i, p.pair_j, p.m, s.radius, s.inv_mass, c.normal_prefactor,
-                              c.tangential_prefactor, c.damping, c.damping_code, p.pconst)
+        engine.pair_constants(
+            p.pair_i,
+            p.pair_j,
+            p.m,
+            s.radius,
+            s.inv_mass,
+            c.normal_prefactor,
+            c.tangential_prefactor,
+            c.damping,
+            c.damping_code,
+            p.pconst,
+        )
         if self.pair_buf.shape[0] < p.capacity:
             self.pair_buf = np.zeros((p.capacity, 4))
 
@@ -198,16 +233,53 @@ class Model:
                 k = self.fluid.advance(self, todo, dt)
             elif self.parallel:
                 k = engine.advance_dry_parallel(
-                    todo, dt, s.position, s.velocity, s.omega, s.inv_mass, s.inv_inertia,
-                    p.pair_i, p.pair_j, p.spring, p.pconst, p.m, self.disp, self.force,
-                    self.torque, self.ext, self.rp, self.ip, self.wall, self.info,
-                    self.pair_buf, p.start, p.entries, self.d2buf,
+                    todo,
+                    dt,
+                    s.position,
+                    s.velocity,
+                    s.omega,
+                    s.inv_mass,
+                    s.inv_inertia,
+                    p.pair_i,
+                    p.pair_j,
+                    p.spring,
+                    p.pconst,
+                    p.m,
+                    self.disp,
+                    self.force,
+                    self.torque,
+                    self.ext,
+                    self.rp,
+                    self.ip,
+                    self.wall,
+                    self.info,
+                    self.pair_buf,
+                    p.start,
+                    p.entries,
+                    self.d2buf,
                 )
             else:
                 k = engine.advance_dry(
-                    todo, dt, s.position, s.velocity, s.omega, s.inv_mass, s.inv_inertia,
-                    p.pair_i, p.pair_j, p.spring, p.pconst, p.m, self.disp, self.force,
-                    self.torque, self.ext, self.rp, self.ip, self.wall, self.info,
+                    todo,
+                    dt,
+                    s.position,
+                    s.velocity,
+                    s.omega,
+                    s.inv_mass,
+                    s.inv_inertia,
+                    p.pair_i,
+                    p.pair_j,
+                    p.spring,
+                    p.pconst,
+                    p.m,
+                    self.disp,
+                    self.force,
+                    self.torque,
+                    self.ext,
+                    self.rp,
+                    self.ip,
+                    self.wall,
+                    self.info,
                 )
             done += k
             self.steps += k
@@ -222,16 +294,22 @@ class Model:
 
     def _diagnose(self, status: int, index: int, dt: float) -> InstabilityError:
         tstep = time_step(self.contact, self.state, self.box, self.walls.normal_stress, 1.0)
-        hint = (f"dt = {dt:.3e} s against a fastest contact period of {tstep['period']:.3e} s "
-                f"(dt/period = {dt / tstep['period']:.3f}; stable runs use <= 0.1)")
+        hint = (
+            f"dt = {dt:.3e} s against a fastest contact period of {tstep['period']:.3e} s "
+            f"(dt/period = {dt / tstep['period']:.3f}; stable runs use <= 0.1)"
+        )
         if status == engine.NAN:
-            msg = f"NaN in the position of grain {index}; likely cause: time step too large ({hint})"
+            msg = (
+                f"NaN in the position of grain {index}; likely cause: time step too large ({hint})"
+            )
             return InstabilityError(msg, step=self.steps, grain=index, cause="time step")
         if status == engine.ESCAPE:
             y = self.state.position[index, 1]
-            msg = (f"grain {index} left the layer (y = {y:.4e} m, walls at "
-                   f"{self.wall[0]:.4e} and {self.wall[1]:.4e} m); likely cause: time step or "
-                   f"a too soft contact for the load ({hint})")
+            msg = (
+                f"grain {index} left the layer (y = {y:.4e} m, walls at "
+                f"{self.wall[0]:.4e} and {self.wall[1]:.4e} m); likely cause: time step or "
+                f"a too soft contact for the load ({hint})"
+            )
             return InstabilityError(msg, step=self.steps, grain=index, cause="escape")
         if index >= 0:
             i, j = int(self.pairs.pair_i[index]), int(self.pairs.pair_j[index])
@@ -240,8 +318,10 @@ class Model:
         else:
             grain = -1
             where = "at some contact"
-        msg = (f"overlap beyond {self.overlap_limit:.0%} of the smaller radius {where}; "
-               f"likely cause: time step too large or stiffness too low for σ_n ({hint})")
+        msg = (
+            f"overlap beyond {self.overlap_limit:.0%} of the smaller radius {where}; "
+            f"likely cause: time step too large or stiffness too low for σ_n ({hint})"
+        )
         return InstabilityError(msg, step=self.steps, grain=grain, cause="overlap")
 
     def check(self) -> None:
@@ -249,10 +329,17 @@ class Model:
         s = self.state
         pos = s.position[: s.n_free]
         if not np.isfinite(pos).all() or not np.isfinite(s.velocity).all():
-            bad = int(np.nonzero(~np.isfinite(pos).all(axis=1))[0][0]) if not np.isfinite(
-                pos).all() else -1
-            raise InstabilityError(f"NaN in the grain state (grain {bad}) at step {self.steps}",
-                                   step=self.steps, grain=bad, cause="nan")
+            bad = (
+                int(np.nonzero(~np.isfinite(pos).all(axis=1))[0][0])
+                if not np.isfinite(pos).all()
+                else -1
+            )
+            raise InstabilityError(
+                f"NaN in the grain state (grain {bad}) at step {self.steps}",
+                step=self.steps,
+                grain=bad,
+                cause="nan",
+            )
         if self.fluid is not None:
             self.fluid.check(self)
 
@@ -266,8 +353,18 @@ class Model:
         """(pairs (M, 2), normal force (M,) [N], tangential force (M,) [N]) of touching pairs."""
         s = self.state
         p = self.pairs
-        fn, ft = engine.pair_forces(s.position, s.velocity, s.omega, p.pair_i, p.pair_j,
-                                    p.spring, p.pconst, p.m, self.rp, self.ip)
+        fn, ft = engine.pair_forces(
+            s.position,
+            s.velocity,
+            s.omega,
+            p.pair_i,
+            p.pair_j,
+            p.spring,
+            p.pconst,
+            p.m,
+            self.rp,
+            self.ip,
+        )
         touching = fn > 0.0
         pairs = np.stack([p.pair_i[: p.m], p.pair_j[: p.m]], axis=1)[touching]
         return pairs, fn[touching], ft[touching]
@@ -339,12 +436,18 @@ class Model:
         """Everything needed to continue bit-identically."""
         s = self.state
         out = {
-            "position": s.position.copy(), "velocity": s.velocity.copy(),
-            "omega": s.omega.copy(), "radius": s.radius.copy(),
-            "blocks": np.array([s.n_free, s.n_bottom, s.n_top]), "density": s.density,
-            "wall": self.wall.copy(), "disp": self.disp.copy(), "ext": self.ext.copy(),
-            "box": np.array([self.box.length, self.box.y_bottom, self.box.y_top,
-                             self.box.thickness]),
+            "position": s.position.copy(),
+            "velocity": s.velocity.copy(),
+            "omega": s.omega.copy(),
+            "radius": s.radius.copy(),
+            "blocks": np.array([s.n_free, s.n_bottom, s.n_top]),
+            "density": s.density,
+            "wall": self.wall.copy(),
+            "disp": self.disp.copy(),
+            "ext": self.ext.copy(),
+            "box": np.array(
+                [self.box.length, self.box.y_bottom, self.box.y_top, self.box.thickness]
+            ),
             "steps": self.steps,
         }
         out.update(self.pairs.get_state())
@@ -355,9 +458,7 @@ class Model:
     def set_state(self, state: dict) -> None:
         s = self.state
         if state["position"].shape != s.position.shape:
-            raise ValueError(
-                f"checkpoint has {state['position'].shape[0]} grains, model has {s.n}"
-            )
+            raise ValueError(f"checkpoint has {state['position'].shape[0]} grains, model has {s.n}")
         s.position[:] = state["position"]
         s.velocity[:] = state["velocity"]
         s.omega[:] = state["omega"]
@@ -372,7 +473,7 @@ class Model:
         self._pair_constants()
         if self.fluid is not None:
             self.fluid.set_state(
-                {k[len("fluid_"):]: v for k, v in state.items() if k.startswith("fluid_")}
+                {k[len("fluid_") :]: v for k, v in state.items() if k.startswith("fluid_")}
             )
 
     def describe(self) -> dict:
@@ -381,8 +482,12 @@ class Model:
             "contact": asdict(self.contact),
             "walls": asdict(self.walls),
             "top_wall_mass": self.top_wall_mass,
-            "grains": {"n_free": self.state.n_free, "n_bottom": self.state.n_bottom,
-                       "n_top": self.state.n_top, "mean_diameter": self.mean_diameter},
+            "grains": {
+                "n_free": self.state.n_free,
+                "n_bottom": self.state.n_bottom,
+                "n_top": self.state.n_top,
+                "mean_diameter": self.mean_diameter,
+            },
             "box": asdict(self.box),
             "gravity": list(self.gravity),
             "buoyancy": self.buoyancy,

@@ -45,8 +45,9 @@ def pair_constants(pair_i, pair_j, m, radius, inv_mass, kn_pre, ks_pre, gamma, m
     for p in range(m):
         i = pair_i[p]
         j = pair_j[p]
-        rs, kn, ks, c = pair_coefficients(radius[i], radius[j], inv_mass[i], inv_mass[j],
-                                          kn_pre, ks_pre, gamma, mode)
+        rs, kn, ks, c = pair_coefficients(
+            radius[i], radius[j], inv_mass[i], inv_mass[j], kn_pre, ks_pre, gamma, mode
+        )
         pconst[p, 0] = rs
         pconst[p, 1] = kn
         pconst[p, 2] = ks
@@ -56,8 +57,7 @@ def pair_constants(pair_i, pair_j, m, radius, inv_mass, kn_pre, ks_pre, gamma, m
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, force,
-                   torque):
+def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, force, torque):
     """Serial contact forces and torques, accumulated into ``force``/``torque`` (which the
     integrator leaves zeroed); updates the springs Δs. Returns (status, pair).
 
@@ -88,9 +88,20 @@ def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, d
         ri = pconst[p, 4]
         rj = pconst[p, 5]
         fx, fy, ft, sp, overlap = hertz_mindlin(
-            dx, dy, r2, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1],
-            omega[i] * ri + omega[j] * rj, spring[p], rs, pconst[p, 1], pconst[p, 2],
-            pconst[p, 3], mu, mode, dt,
+            dx,
+            dy,
+            r2,
+            vel[i, 0] - vel[j, 0],
+            vel[i, 1] - vel[j, 1],
+            omega[i] * ri + omega[j] * rj,
+            spring[p],
+            rs,
+            pconst[p, 1],
+            pconst[p, 2],
+            pconst[p, 3],
+            mu,
+            mode,
+            dt,
         )
         spring[p] = sp
         if not overlap <= limit * min(ri, rj):
@@ -106,8 +117,24 @@ def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, d
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def contact_forces_parallel(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt,
-                            force, torque, pair_buf, start, entries):
+def contact_forces_parallel(
+    pos,
+    vel,
+    omega,
+    pair_i,
+    pair_j,
+    spring,
+    pconst,
+    m,
+    rp,
+    ip,
+    dt,
+    force,
+    torque,
+    pair_buf,
+    start,
+    entries,
+):
     """Two-pass parallel version: forces per pair, then a gather per grain (CSR lists), so
     the sums are in a fixed order (deterministic)."""
     n = pos.shape[0]
@@ -138,9 +165,20 @@ def contact_forces_parallel(pos, vel, omega, pair_i, pair_j, spring, pconst, m, 
         ri = pconst[p, 4]
         rj = pconst[p, 5]
         fx, fy, ft, sp, overlap = hertz_mindlin(
-            dx, dy, r2, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1],
-            omega[i] * ri + omega[j] * rj, spring[p], rs, pconst[p, 1], pconst[p, 2],
-            pconst[p, 3], mu, mode, dt,
+            dx,
+            dy,
+            r2,
+            vel[i, 0] - vel[j, 0],
+            vel[i, 1] - vel[j, 1],
+            omega[i] * ri + omega[j] * rj,
+            spring[p],
+            rs,
+            pconst[p, 1],
+            pconst[p, 2],
+            pconst[p, 3],
+            mu,
+            mode,
+            dt,
         )
         spring[p] = sp
         pair_buf[p, 0] = fx
@@ -198,8 +236,9 @@ def _wall_sums(force, torque, n_free, n_bottom, n, wall):
 
 
 @njit(inline="always")
-def _integrate_body(g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp,
-                    dt, length):
+def _integrate_body(
+    g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
+):
     """Symplectic Euler for free grain g (Eqs. 8–9); zeroes its force; returns |disp|²."""
     im = inv_mass[g]
     ax = (force[g, 0] + ext[g, 0]) * im + rp[9]
@@ -284,8 +323,7 @@ def _bounds_scan(pos, n_free, lo, hi):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def integrate(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip, wall,
-              dt):
+def integrate(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip, wall, dt):
     """Advance velocities and positions one step, zeroing the force buffers.
 
     Returns (status, grain): REBUILD when some grain moved more than skin/2 since the last
@@ -300,8 +338,9 @@ def integrate(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, 
     d2max = 0.0
     bad = False
     for g in range(n_free):
-        d2 = _integrate_body(g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp,
-                             rp, dt, length)
+        d2 = _integrate_body(
+            g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
+        )
         if d2 > d2max:
             d2max = d2
         y = pos[g, 1]
@@ -318,8 +357,9 @@ def integrate(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, 
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip,
-                       wall, dt, d2buf):
+def integrate_parallel(
+    pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip, wall, dt, d2buf
+):
     """Multi-threaded :func:`integrate` (the same arithmetic per grain)."""
     n = pos.shape[0]
     n_free = ip[1]
@@ -330,8 +370,9 @@ def integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, torque, ex
     hi = wall[1] + rp[14]
     nbad = 0
     for g in prange(n_free):
-        d2buf[g] = _integrate_body(g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext,
-                                   disp, rp, dt, length)
+        d2buf[g] = _integrate_body(
+            g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
+        )
         y = pos[g, 1]
         if not (y > lo and y < hi):
             nbad += 1
@@ -350,19 +391,41 @@ def integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, torque, ex
 
 
 @njit(cache=True)
-def advance_dry(n_steps, dt, pos, vel, omega, inv_mass, inv_inertia, pair_i, pair_j, spring,
-                pconst, m, disp, force, torque, ext, rp, ip, wall, info):
+def advance_dry(
+    n_steps,
+    dt,
+    pos,
+    vel,
+    omega,
+    inv_mass,
+    inv_inertia,
+    pair_i,
+    pair_j,
+    spring,
+    pconst,
+    m,
+    disp,
+    force,
+    torque,
+    ext,
+    rp,
+    ip,
+    wall,
+    info,
+):
     """Run up to ``n_steps`` dry steps. Returns the steps done; ``info[0]`` status,
     ``info[1]`` offending grain or pair. Stops after the step that needs a rebuild."""
     for s in range(n_steps):
-        st, bad = contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt,
-                                 force, torque)
+        st, bad = contact_forces(
+            pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, force, torque
+        )
         if st != OK:
             info[0] = st
             info[1] = bad
             return s
-        st, bad = integrate(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp,
-                            ip, wall, dt)
+        st, bad = integrate(
+            pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip, wall, dt
+        )
         if st != OK:
             info[0] = st
             info[1] = bad
@@ -373,19 +436,72 @@ def advance_dry(n_steps, dt, pos, vel, omega, inv_mass, inv_inertia, pair_i, pai
 
 
 @njit(cache=True, parallel=True)
-def advance_dry_parallel(n_steps, dt, pos, vel, omega, inv_mass, inv_inertia, pair_i, pair_j,
-                         spring, pconst, m, disp, force, torque, ext, rp, ip, wall, info,
-                         pair_buf, start, entries, d2buf):
+def advance_dry_parallel(
+    n_steps,
+    dt,
+    pos,
+    vel,
+    omega,
+    inv_mass,
+    inv_inertia,
+    pair_i,
+    pair_j,
+    spring,
+    pconst,
+    m,
+    disp,
+    force,
+    torque,
+    ext,
+    rp,
+    ip,
+    wall,
+    info,
+    pair_buf,
+    start,
+    entries,
+    d2buf,
+):
     """Multi-threaded :func:`advance_dry`."""
     for s in range(n_steps):
-        st, bad = contact_forces_parallel(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp,
-                                          ip, dt, force, torque, pair_buf, start, entries)
+        st, bad = contact_forces_parallel(
+            pos,
+            vel,
+            omega,
+            pair_i,
+            pair_j,
+            spring,
+            pconst,
+            m,
+            rp,
+            ip,
+            dt,
+            force,
+            torque,
+            pair_buf,
+            start,
+            entries,
+        )
         if st != OK:
             info[0] = st
             info[1] = bad
             return s
-        st, bad = integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext,
-                                     disp, rp, ip, wall, dt, d2buf)
+        st, bad = integrate_parallel(
+            pos,
+            vel,
+            omega,
+            inv_mass,
+            inv_inertia,
+            force,
+            torque,
+            ext,
+            disp,
+            rp,
+            ip,
+            wall,
+            dt,
+            d2buf,
+        )
         if st != OK:
             info[0] = st
             info[1] = bad

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 from numba import njit
 
+from ..checks import require, require_choice
+
 DAMPING_MODES = {"natural": 0, "literal": 1}
 
 
@@ -47,21 +49,17 @@ class HertzMindlin:
     density: float = 2640.0
 
     def __post_init__(self) -> None:
-        from ..errors import ConfigError
-
-        checks = [
-            ("young_modulus", self.young_modulus > 0, "> 0 [Pa]"),
-            ("poisson_ratio", -1.0 < self.poisson_ratio < 0.5, "in (-1, 0.5)"),
-            ("friction", self.friction >= 0, ">= 0"),
-            ("damping", self.damping >= 0, ">= 0"),
-            ("density", self.density > 0, "> 0 [kg/m³]"),
-        ]
-        for name, ok, allowed in checks:
-            value = getattr(self, name)
-            if not ok or not math.isfinite(value):
-                raise ConfigError(f"grains.{name}", value, allowed)
-        if self.damping_mode not in DAMPING_MODES:
-            raise ConfigError("grains.damping_mode", self.damping_mode, list(DAMPING_MODES))
+        require("grains.young_modulus", self.young_modulus, self.young_modulus > 0, "> 0 [Pa]")
+        require(
+            "grains.poisson_ratio",
+            self.poisson_ratio,
+            -1.0 < self.poisson_ratio < 0.5,
+            "in (-1, 0.5)",
+        )
+        require("grains.friction", self.friction, self.friction >= 0, ">= 0")
+        require("grains.damping", self.damping, self.damping >= 0, ">= 0")
+        require("grains.density", self.density, self.density > 0, "> 0 [kg/m³]")
+        require_choice("grains.damping_mode", self.damping_mode, tuple(DAMPING_MODES))
 
     @property
     def normal_prefactor(self) -> float:

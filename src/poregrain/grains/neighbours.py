@@ -179,8 +179,15 @@ class PairList:
                 break
             self._alloc(int(1.5 * m) + 16)
         sort_and_carry(
-            self.pair_i, self.pair_j, m, self.n, old_keys, old_spring, old_keys.shape[0],
-            self.keys, self.spring,
+            self.pair_i,
+            self.pair_j,
+            m,
+            self.n,
+            old_keys,
+            old_spring,
+            old_keys.shape[0],
+            self.keys,
+            self.spring,
         )
         self.m = m
         build_adjacency(self.pair_i, self.pair_j, m, self.n, self.start, self.entries)

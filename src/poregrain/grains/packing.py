@@ -12,8 +12,9 @@ import numpy as np
 from ..state import Box, GrainState
 
 
-def grain_diameters(n: int, diameter: float, rng: np.random.Generator,
-                    spread: float = 1.0, clip: float = 0.2) -> np.ndarray:
+def grain_diameters(
+    n: int, diameter: float, rng: np.random.Generator, spread: float = 1.0, clip: float = 0.2
+) -> np.ndarray:
     """``n`` diameters [m]: normal(d, spread·d) truncated to [(1−clip)d, (1+clip)d]."""
     out = np.empty(0)
     while out.size < n:
@@ -37,8 +38,14 @@ def wall_row(n: int, length: float | None, diameter: float, rng: np.random.Gener
     return x, 0.5 * d, length
 
 
-def loose_packing(columns: int = 24, rows: int = 70, diameter: float = 1e-3, seed: int = 0,
-                  density: float = 2640.0, spacing: float = 1.3) -> tuple[GrainState, Box]:
+def loose_packing(
+    columns: int = 24,
+    rows: int = 70,
+    diameter: float = 1e-3,
+    seed: int = 0,
+    density: float = 2640.0,
+    spacing: float = 1.3,
+) -> tuple[GrainState, Box]:
     """Free grains on a jittered loose lattice between two rough walls.
 
     Args:
@@ -74,8 +81,9 @@ def loose_packing(columns: int = 24, rows: int = 70, diameter: float = 1e-3, see
     pos[n_free + columns :, 0] = xt
     pos[n_free + columns :, 1] = y_top
     radius = np.concatenate([0.5 * d, rb, rt])
-    state = GrainState(pos, np.zeros_like(pos), np.zeros(pos.shape[0]), radius, n_free,
-                       columns, columns, density)
+    state = GrainState(
+        pos, np.zeros_like(pos), np.zeros(pos.shape[0]), radius, n_free, columns, columns, density
+    )
     r = radius[:n_free]
     thickness = float((4.0 / 3.0 * r**3).sum() / (r**2).sum())
     return state, Box(length, 0.0, float(y_top), thickness)

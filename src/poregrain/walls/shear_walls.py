@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..checks import require, require_choice
+
 TOP_MODES = {"stress": 0, "fixed": 1, "compact": 2}
 
 
@@ -34,18 +36,22 @@ class ShearWalls:
     max_compaction_speed: float = 2.0
 
     def __post_init__(self) -> None:
-        from ..errors import ConfigError
-
-        if not (math.isfinite(self.normal_stress) and self.normal_stress >= 0):
-            raise ConfigError("walls.normal_stress", self.normal_stress, ">= 0 [Pa]")
-        if not math.isfinite(self.shear_velocity):
-            raise ConfigError("walls.shear_velocity", self.shear_velocity, "a finite number [m/s]")
-        if self.wall_mass is not None and not (self.wall_mass > 0):
-            raise ConfigError("walls.wall_mass", self.wall_mass, "> 0 [kg] or None")
-        if self.top not in TOP_MODES:
-            raise ConfigError("walls.top", self.top, list(TOP_MODES))
-        if not self.max_compaction_speed > 0:
-            raise ConfigError("walls.max_compaction_speed", self.max_compaction_speed, "> 0")
+        require("walls.normal_stress", self.normal_stress, self.normal_stress >= 0, ">= 0 [Pa]")
+        require(
+            "walls.shear_velocity",
+            self.shear_velocity,
+            math.isfinite(self.shear_velocity),
+            "a finite number [m/s]",
+        )
+        if self.wall_mass is not None:
+            require("walls.wall_mass", self.wall_mass, self.wall_mass > 0, "> 0 [kg] or None")
+        require_choice("walls.top", self.top, tuple(TOP_MODES))
+        require(
+            "walls.max_compaction_speed",
+            self.max_compaction_speed,
+            self.max_compaction_speed > 0,
+            "> 0 [m/s]",
+        )
 
     @property
     def top_code(self) -> int:

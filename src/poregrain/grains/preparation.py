@@ -1,0 +1,226 @@
+"""Preparing a layer: loose packing → compaction under σ_n until porosity settles.
+
+Section 5 of the paper: "Each simulation is initiated by compacting a system of loosely
+packed grains under some normal stress, σ_n, until the porosity equilibrates." The paper
+does not say how; we:
+
+1. place the free grains on a jittered loose lattice between the rough walls;
+2. lower the top wall under σ_n with its speed capped (``max_compaction_speed``) while a
+   background drag (``drag`` [1/s]) removes kinetic energy and the contacts are frictionless
+   by default (``friction``; frictionless compaction gives the densest packings);
+3. stop when the wall carries σ_n through contacts within 1 %, the porosity has changed by
+   less than ``tolerance`` over the last chunk, and the kinetic energy per grain is below
+   1e-9 of the elastic work scale; velocities and spins are then zeroed.
+
+The ``"loose"`` variant (U14) then removes every free grain that has no contact.
+
+Packings are cached as ``.npz`` files keyed by every parameter that shapes them, so a layer
+is prepared once per machine and reused (``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..state import Box, GrainState
+from ..walls.shear_walls import ShearWalls
+from .hertz_mindlin import HertzMindlin
+from .packing import layer_porosity, loose_packing
+
+PREPARATION_VERSION = 1
+
+
+def cache_dir(path: str | os.PathLike | None = None) -> Path:
+    """Directory of cached packings."""
+    if path:
+        return Path(path)
+    env = os.environ.get("POREGRAIN_CACHE")
+    if env:
+        return Path(env)
+    return Path.home() / ".cache" / "poregrain"
+
+
+def _key(params: dict) -> str:
+    text = json.dumps(params, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def compact(
+    state: GrainState,
+    box: Box,
+    contact: HertzMindlin,
+    normal_stress: float,
+    friction: float = 0.0,
+    drag: float = 2e4,
+    max_speed: float = 4.0,
+    tolerance: float = 1e-5,
+    max_steps: int = 2_000_000,
+    chunk: int = 2000,
+    progress: Callable[[int, dict], None] | None = None,
+) -> dict:
+    """Compact ``state`` in place under ``normal_stress`` [Pa]; returns a report dict."""
+    from ..model import Model
+
+    walls = ShearWalls(
+        normal_stress=normal_stress,
+        shear_velocity=0.0,
+        top="compact",
+        max_compaction_speed=max_speed,
+    )
+    model = Model(state, box, replace(contact, friction=friction), walls, drag=drag)
+    dt = model.stable_dt()
+    steps = 0
+    last = None
+    settled = False
+    mean_r = float(state.radius[: state.n_free].mean())
+    energy_scale = normal_stress * box.thickness * (2 * mean_r) ** 2 * 1e-9 + 1e-300
+    while steps < max_steps:
+        model.advance(chunk, dt)
+        steps += chunk
+        d = model.diagnostics()
+        phi = d["porosity"]
+        balance = abs(d["normal_stress"] / normal_stress - 1.0) if normal_stress > 0 else 0.0
+        ke_per_grain = d["kinetic_energy"] / max(state.n_free, 1)
+        if progress is not None:
+            progress(steps, d)
+        if (
+            last is not None
+            and abs(phi - last) < tolerance
+            and balance < 0.01
+            and ke_per_grain < energy_scale
+        ):
+            settled = True
+            break
+        last = phi
+    state.velocity[:] = 0.0
+    state.omega[:] = 0.0
+    box.y_top = float(model.wall[1])
+    return {
+        "steps": steps,
+        "dt": dt,
+        "settled": settled,
+        "porosity": layer_porosity(state, box),
+        "contact_normal_stress": float(model.diagnostics()["normal_stress"]),
+    }
+
+
+def remove_rattlers(state: GrainState, box: Box, contact: HertzMindlin) -> GrainState:
+    """Remove every free grain without a contact (the paper's "loose" preparation, U14)."""
+    from ..model import Model
+
+    model = Model(state, box, contact, ShearWalls(shear_velocity=0.0))
+    pairs, fn, _ = model.contact_forces()
+    touched = np.zeros(state.n, dtype=bool)
+    touched[pairs[fn > 0].ravel()] = True
+    keep = np.ones(state.n, dtype=bool)
+    keep[: state.n_free] = touched[: state.n_free]
+    n_free = int(keep[: state.n_free].sum())
+    return GrainState(
+        state.position[keep],
+        state.velocity[keep],
+        state.omega[keep],
+        state.radius[keep],
+        n_free,
+        state.n_bottom,
+        state.n_top,
+        state.density,
+    )
+
+
+def prepare_layer(
+    columns: int = 24,
+    rows: int = 36,
+    diameter: float = 1e-3,
+    normal_stress: float = 2.4e6,
+    contact: HertzMindlin | None = None,
+    seed: int = 1,
+    preparation: str = "dense",
+    friction: float = 0.0,
+    cache: str | os.PathLike | None = None,
+    use_cache: bool = True,
+    progress: Callable[[int, dict], None] | None = None,
+) -> tuple[GrainState, Box, dict]:
+    """A compacted layer of ``columns × rows`` free grains between rough walls.
+
+    Args:
+        columns: grains per wall (layer width ≈ ``columns`` diameters).
+        rows: free grains = ``columns × rows`` (before the loose variant removes some).
+        diameter: mean grain diameter d [m].
+        normal_stress: σ_n of the compaction [Pa].
+        contact: grain material (friction of the compaction is ``friction``).
+        seed: RNG seed of the packing.
+        preparation: ``"dense"`` or ``"loose"`` (rattlers removed after compaction).
+        friction: contact friction during compaction.
+        cache: cache directory (default ``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
+        use_cache: read/write the cache.
+        progress: ``progress(steps, diagnostics)`` after each chunk.
+
+    Returns:
+        (state, box, report) where report holds the porosity, steps and cache file.
+    """
+    from ..checks import require, require_choice
+
+    contact = contact or HertzMindlin()
+    require("layer.columns", columns, isinstance(columns, int) and columns >= 3, "an int >= 3")
+    require("layer.rows", rows, isinstance(rows, int) and rows >= 1, "an int >= 1")
+    require("layer.diameter", diameter, diameter > 0, "> 0 [m]")
+    require_choice("layer.preparation", preparation, ("dense", "loose"))
+    params = {
+        "version": PREPARATION_VERSION,
+        "columns": columns,
+        "rows": rows,
+        "diameter": diameter,
+        "normal_stress": normal_stress,
+        "seed": seed,
+        "friction": friction,
+        "material": asdict(replace(contact, friction=0.0)),
+    }
+    path = cache_dir(cache) / f"layer_{columns}x{rows}_{_key(params)}.npz"
+    if use_cache and path.exists():
+        data = np.load(path)
+        blocks = data["blocks"]
+        state = GrainState(
+            data["position"],
+            np.zeros_like(data["position"]),
+            np.zeros(data["radius"].shape[0]),
+            data["radius"],
+            int(blocks[0]),
+            int(blocks[1]),
+            int(blocks[2]),
+            contact.density,
+        )
+        b = data["box"]
+        box = Box(float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+        report = json.loads(str(data["report"]))
+        report["cache"] = str(path)
+        report["from_cache"] = True
+    else:
+        state, box = loose_packing(columns, rows, diameter, seed, contact.density)
+        report = compact(state, box, contact, normal_stress, friction, progress=progress)
+        report["dense_porosity"] = report["porosity"]
+        if use_cache:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(".tmp.npz")
+            np.savez(
+                tmp,
+                position=state.position,
+                radius=state.radius,
+                blocks=np.array([state.n_free, state.n_bottom, state.n_top]),
+                box=np.array([box.length, box.y_bottom, box.y_top, box.thickness]),
+                report=json.dumps(report),
+            )
+            os.replace(tmp, path)
+        report["cache"] = str(path) if use_cache else ""
+        report["from_cache"] = False
+    if preparation == "loose":
+        state = remove_rattlers(state, box, contact)
+        report["removed_rattlers"] = int(columns * rows - state.n_free)
+        report["porosity"] = layer_porosity(state, box)
+    return state, box, report

@@ -1,0 +1,97 @@
+"""Engine invariants: momentum conservation, load transmission, determinism, diagnoses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import free_grains
+from poregrain.errors import InstabilityError
+from poregrain.grains.hertz_mindlin import HertzMindlin
+from poregrain.grains.packing import grain_diameters
+from poregrain.grains.preparation import prepare_layer
+from poregrain.model import Model
+from poregrain.walls import ShearWalls
+
+
+def gas(n=200, seed=3, speed=1.0):
+    """Grains on a lattice with random velocities in a box with no walls."""
+    rng = np.random.default_rng(seed)
+    side = int(np.ceil(np.sqrt(n)))
+    d = 1e-3
+    k = np.arange(n)
+    pos = np.stack([(k % side + 0.5) * 1.3 * d, 0.3 + (k // side + 0.5) * 1.3 * d], axis=1)
+    vel = rng.normal(0.0, speed, (n, 2))
+    radius = 0.5 * grain_diameters(n, d, rng)
+    return free_grains(pos, vel, radius, length=side * 1.3 * d, contact=HertzMindlin(friction=0.5))
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_momentum_conserved_in_periodic_box(parallel):
+    model = gas()
+    model.parallel = parallel
+    s = model.state
+    p0 = (s.mass[:, None] * s.velocity).sum(axis=0)
+    dt = model.stable_dt(stress=1e6)
+    model.advance(3000, dt)
+    p1 = (s.mass[:, None] * s.velocity).sum(axis=0)
+    scale = (s.mass[:, None] * np.abs(s.velocity)).sum()
+    assert model.pairs.builds > 1  # contacts formed and lists were rebuilt
+    assert np.all(np.abs(p1 - p0) < 1e-12 * scale)
+
+
+@pytest.fixture(scope="module")
+def packed(tmp_path_factory):
+    cache = tmp_path_factory.mktemp("cache")
+    return prepare_layer(12, 12, normal_stress=2.4e6, seed=2, cache=cache)
+
+
+def test_compacted_packing_carries_load_to_both_walls(packed):
+    state, box, report = packed
+    assert report["settled"]
+    model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.0))
+    model.advance(200, model.stable_dt())
+    top = model.wall[5] / box.area
+    bottom = -model.wall[7] / box.area
+    assert abs(top / 2.4e6 - 1) < 0.01
+    assert abs(bottom / 2.4e6 - 1) < 0.01
+
+
+def test_same_seed_same_trajectory(packed):
+    state, box, _ = packed
+    runs = []
+    for _ in range(2):
+        model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.76))
+        model.advance(1500, model.stable_dt())
+        runs.append(model.get_state())
+    for key in ("position", "velocity", "omega", "wall", "pair_spring"):
+        assert np.array_equal(runs[0][key], runs[1][key]), key
+
+
+def test_parallel_matches_serial_closely(packed):
+    state, box, _ = packed
+    out = []
+    for parallel in (False, True):
+        model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.76), parallel=parallel)
+        model.advance(500, model.stable_dt())
+        out.append(model.state.position.copy())
+    assert np.allclose(out[0], out[1], rtol=0, atol=1e-12)
+
+
+def test_too_large_time_step_is_diagnosed(packed):
+    state, box, _ = packed
+    model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.76))
+    with pytest.raises(InstabilityError) as info:
+        model.advance(2000, 20 * model.stable_dt())
+    text = str(info.value)
+    assert "time step" in text and "dt" in text
+    assert info.value.step is not None
+
+
+def test_bad_parameters_name_the_field():
+    with pytest.raises(ValueError, match="grains.young_modulus"):
+        HertzMindlin(young_modulus=-8e10)
+    with pytest.raises(ValueError, match="walls.normal_stress"):
+        ShearWalls(normal_stress=-1.0)
+    with pytest.raises(ValueError, match="layer.rows"):
+        prepare_layer(24, 0, use_cache=False)
