@@ -120,9 +120,9 @@ class Model:
         self.steps = 0
         self.fluid = None
         if fluid is not None:
-            from .fluid.field import FluidField
+            from .coupling import CoupledFluid
 
-            self.fluid = FluidField(fluid, box.length, box.y_bottom, box.y_top, mean_d)
+            self.fluid = CoupledFluid(fluid, self)
         self._pack()
         self._rebuild()
         if self.fluid is not None:
