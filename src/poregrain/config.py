@@ -978,7 +978,7 @@ def _show(value: Any) -> str:
     elif isinstance(value, str):
         text = _toml_string(value) if len(value) <= 60 else _toml_string(value[:57]) + "…"
     elif isinstance(value, float | np.floating):
-        text = repr(float(value))
+        text = _float_text(float(value))
     elif isinstance(value, int | np.integer):
         text = str(int(value)) if abs(int(value)) < 10**30 else "(a huge integer)"
     else:
@@ -998,7 +998,28 @@ def _toml_value(value: Any) -> str:
         return _toml_string(value)
     if isinstance(value, int):
         return str(value)
-    return repr(float(value))
+    return _float_text(float(value))
+
+
+def _float_text(x: float) -> str:
+    """The shortest TOML float text that reads back as exactly ``x``: ``8e10``, ``2.4e6``."""
+    if not math.isfinite(x):
+        return repr(x)
+    for digits in range(1, 18):
+        text = f"{x:.{digits}g}"
+        if float(text) == x:
+            break
+    else:
+        text = repr(x)
+    mantissa, _, exponent = text.partition("e")
+    if exponent:
+        exponent = str(int(exponent))
+        if int(exponent) in range(-4, 5):  # small exponents read better written out
+            plain = repr(x)
+            if "e" not in plain:
+                return plain
+        return f"{mantissa}e{exponent}"
+    return mantissa if "." in mantissa else mantissa + ".0"
 
 
 def _toml_string(text: str) -> str:
