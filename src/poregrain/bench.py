@@ -1,0 +1,204 @@
+"""``poregrain bench``: grain-steps per second on the reference layer, and where time goes.
+
+The reference layer is the paper's 24×70 dry layer (≈1680 grains) at σ_n = 24 MPa sheared at
+0.76 m/s, prepared once and cached. It is first sheared for a warm-up so the contact network
+is that of steady shear, then timed:
+
+* ``grain_steps_per_s``: serial kernels (one core), fused ``Model.advance``;
+* ``grain_steps_per_s_parallel``: the multi-threaded kernels on all cores;
+* ``coupled``: the same with the pore fluid (drained, k_c = 4.6e-11 m²), serial, and the
+  ratio of the coupled to the dry step cost;
+* ``phases``: shares of the serial step spent in neighbours (list rebuilds, amortised),
+  forces (contacts), integration, walls (wall sums and top-wall motion), fluid (coupled
+  case) and output (one time-series row per default output interval, amortised).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import replace
+
+import numpy as np
+from numba import njit
+
+from .grains import engine
+from .grains.hertz_mindlin import HertzMindlin
+from .grains.preparation import prepare_layer
+from .model import Model
+from .walls.shear_walls import ShearWalls
+
+
+@njit(cache=True)
+def _time_forces(n, pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force, torque):
+    for _ in range(n):
+        engine.contact_forces(pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force, torque)
+
+
+@njit(cache=True)
+def _time_walls(n, pos, vel, omega, disp, force, torque, rp, ip, wall, dt):
+    nf = ip[1]
+    nb = ip[2]
+    nn = pos.shape[0]
+    for _ in range(n):
+        engine._wall_sums(force, torque, nf, nb, nn, wall)
+        engine._move_walls(pos, vel, omega, disp, rp, ip, wall, dt, nf, nb, nn, rp[4])
+
+
+def _best(fn, repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def reference_model(
+    parallel: bool = False, fluid=None, rows: int = 70, normal_stress: float = 24e6
+) -> Model:
+    """The bench layer (cached packing), ready to shear."""
+    contact = HertzMindlin()
+    state, box, _ = prepare_layer(24, rows, 1e-3, normal_stress, contact, seed=1, friction=0.1)
+    return Model(
+        state, box, contact, ShearWalls(normal_stress, 0.76), fluid=fluid, parallel=parallel
+    )
+
+
+def run_bench(
+    steps: int = 20000, warmup: int = 20000, repeats: int = 3, coupled: bool = True, rows: int = 70
+) -> dict:
+    """Measure; returns the JSON-able result (see module docstring)."""
+    base = reference_model(rows=rows)
+    dt = base.stable_dt()
+    base.advance(warmup, dt)
+    snap = base.get_state()
+    n = base.state.n
+
+    def timed(model: Model) -> float:
+        model.set_state(snap)
+        model.advance(10, dt)
+        model.set_state(snap)
+        return _best(lambda: model.advance(steps, dt), repeats)
+
+    serial = timed(base)
+    builds0 = base.pairs.builds
+    base.set_state(snap)
+    base.advance(steps, dt)
+    rebuilds = base.pairs.builds - builds0
+    par = reference_model(parallel=True, rows=rows)
+    t_par = timed(par)
+    # phases (serial kernels, same state)
+    base.set_state(snap)
+    s, p = base.state, base.pairs
+    k = max(steps // 4, 100)
+    force, torque = np.zeros_like(base.force), np.zeros_like(base.torque)
+    args = (
+        s.position.copy(),
+        s.velocity.copy(),
+        s.omega.copy(),
+        p.pair_i,
+        p.pair_j,
+        p.spring.copy(),
+        p.pconst,
+        p.m,
+        base.rp,
+        base.ip,
+        dt,
+        force,
+        torque,
+    )
+    _time_forces(1, *args)
+    t_forces = _best(lambda: _time_forces(k, *args), repeats) / k
+    wall = base.wall.copy()
+    wargs = (
+        s.position.copy(),
+        s.velocity.copy(),
+        s.omega.copy(),
+        base.disp.copy(),
+        np.zeros_like(base.force),
+        np.zeros_like(base.torque),
+        base.rp,
+        base.ip,
+        wall,
+        dt,
+    )
+    _time_walls(1, *wargs)
+    t_walls = _best(lambda: _time_walls(k, *wargs), repeats) / k
+    t_build = _best(base._rebuild, repeats) * rebuilds / steps
+    t_out = _best(base.diagnostics, repeats) / max(1, round(1e-4 / dt))
+    t_step = serial / steps
+    t_integ = max(t_step - t_forces - t_walls - t_build, 0.0)
+    phases = {
+        "neighbours": t_build,
+        "forces": t_forces,
+        "integration": t_integ,
+        "walls": t_walls,
+        "output": t_out,
+    }
+    result = {
+        "grains": int(n),
+        "free_grains": int(s.n_free),
+        "dt": dt,
+        "steps": steps,
+        "normal_stress": base.walls.normal_stress,
+        "shear_velocity": base.walls.shear_velocity,
+        "grain_steps_per_s": n * steps / serial,
+        "grain_steps_per_s_parallel": n * steps / t_par,
+        "parallel_speedup": serial / t_par,
+        "threads": _threads(),
+        "rebuild_interval_steps": steps / max(rebuilds, 1),
+        "step_us": 1e6 * t_step,
+    }
+    if coupled:
+        from .fluid.pore_fluid import PoreFluid
+
+        wet = reference_model(fluid=PoreFluid(), rows=rows)
+        wet_snap = dict(snap)
+        wet.advance(10, dt)
+        wet_snap.update({k2: v for k2, v in wet.get_state().items() if k2.startswith("fluid_")})
+        wet.set_state(wet_snap)
+        wet.advance(10, dt)
+        wet.set_state(wet_snap)
+        t_wet = _best(lambda: wet.advance(steps, dt), repeats)
+        result["coupled_grain_steps_per_s"] = n * steps / t_wet
+        result["coupled_over_dry"] = t_wet / serial
+        phases["fluid"] = max(t_wet - serial, 0.0) / steps
+    total = sum(phases.values())
+    result["phases"] = {name: v / total for name, v in phases.items()}
+    result["phase_us"] = {name: 1e6 * v for name, v in phases.items()}
+    return result
+
+
+def _threads() -> int:
+    import numba
+
+    return int(numba.get_num_threads())
+
+
+def format_bench(r: dict) -> str:
+    lines = [
+        f"reference layer: {r['free_grains']} free grains ({r['grains']} with walls), "
+        f"sigma_n = {r['normal_stress']:.3g} Pa, V_sh = {r['shear_velocity']} m/s, "
+        f"dt = {r['dt']:.3e} s, {r['steps']} steps",
+        f"  serial (1 core)      {r['grain_steps_per_s']:.3e} grain-steps/s "
+        f"({r['step_us']:.1f} us/step)",
+        f"  parallel ({r['threads']} threads) {r['grain_steps_per_s_parallel']:.3e} grain-steps/s "
+        f"(x{r['parallel_speedup']:.2f})",
+    ]
+    if "coupled_grain_steps_per_s" in r:
+        lines.append(
+            f"  coupled (serial)     {r['coupled_grain_steps_per_s']:.3e} grain-steps/s "
+            f"(coupled/dry step cost x{r['coupled_over_dry']:.2f})"
+        )
+    lines.append("  share of time per phase:")
+    for name, share in r["phases"].items():
+        lines.append(f"    {name:<12} {100 * share:5.1f} %  ({r['phase_us'][name]:.2f} us/step)")
+    return "\n".join(lines)
+
+
+def main_json(r: dict) -> str:
+    return json.dumps(r, indent=2)
+
+
+__all__ = ["run_bench", "format_bench", "reference_model", "replace"]

@@ -1,0 +1,187 @@
+"""``poregrain`` command line: it builds exactly the objects a Python user would.
+
+Subcommands: ``run``, ``presets``, ``bench``, ``plot``, ``animate``, ``export``, ``table1``,
+``assess`` (and more as they are registered below). Bad input is reported on one line with
+exit status 2, before any work starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from . import __version__
+from .errors import PoregrainError
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .runner import run_case
+
+    if args.resume:
+        config = None
+        out = args.resume
+    else:
+        config = load_config(args.config, preset=args.preset, overrides=args.set or [])
+        out = args.out or f"runs/{args.preset or 'default'}"
+    summary = run_case(
+        config,
+        out,
+        resume=bool(args.resume),
+        progress=False if args.no_progress else None,
+        figures=not args.no_figures,
+    )
+    head = summary.get("headline", summary.get("steady", {}))
+    print(f"run folder: {out}")
+    print(
+        f"stopped: {summary['stop_reason']} at t = {summary['simulated_time']:.4g} s after "
+        f"{summary['steps']} steps ({summary['wall_time_s']:.1f} s, "
+        f"{summary['grain_steps_per_s']:.3g} grain-steps/s)"
+    )
+    if head:
+        print("steady part:", json.dumps(head, default=str)[:400])
+    return 0
+
+
+def _cmd_presets(args: argparse.Namespace) -> int:
+    from .config import describe_preset, list_presets
+
+    presets = list_presets()
+    if args.name:
+        print(describe_preset(args.name))
+        return 0
+    width = max(map(len, presets))
+    for name, text in presets.items():
+        print(f"{name:<{width}}  {text}")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import format_bench, run_bench
+
+    result = run_bench(steps=args.steps, coupled=not args.dry_only, rows=args.rows)
+    print(json.dumps(result, indent=2) if args.json else format_bench(result))
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from .plot.run import plot_run
+
+    for path in plot_run(args.dir, animation=False):
+        print(path)
+    return 0
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from .plot.animation import animate
+
+    for path in animate(args.dir, out=args.out, fps=args.fps):
+        print(path)
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .write.vtk import export_vtk
+
+    if not args.vtk:
+        raise PoregrainError("choose a format: --vtk")
+    paths = export_vtk(args.dir, out_dir=args.out)
+    print(f"{len(paths)} files written to {paths[0].parent if paths else args.out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="poregrain", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"poregrain {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run a simulation (default: the demo preset)")
+    p.add_argument("config", nargs="?", help="TOML configuration file")
+    p.add_argument("--preset", help="start from a preset (see `poregrain presets`)")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a value, e.g. --set walls.normal_stress=5e6 (repeatable)",
+    )
+    p.add_argument("--out", help="run folder (default runs/<preset>)")
+    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures at the end")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("presets", help="list the presets (Table 1 runs and the demo)")
+    p.add_argument("name", nargs="?", help="show one preset in full")
+    p.set_defaults(func=_cmd_presets)
+
+    p = sub.add_parser("bench", help="grain-steps per second on the reference layer")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--rows", type=int, default=70, help="layer rows (24 columns)")
+    p.add_argument("--dry-only", action="store_true", help="skip the coupled case")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("plot", help="draw the figures of a run folder")
+    p.add_argument("dir")
+    p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("animate", help="a GIF (and MP4 with ffmpeg) of a run's snapshots")
+    p.add_argument("dir")
+    p.add_argument("--out")
+    p.add_argument("--fps", type=int, default=10)
+    p.set_defaults(func=_cmd_animate)
+
+    p = sub.add_parser("export", help="export a run for other tools")
+    p.add_argument("dir")
+    p.add_argument("--vtk", action="store_true", help="VTK files for ParaView")
+    p.add_argument("--out", help="output folder (default DIR/vtk)")
+    p.set_defaults(func=_cmd_export)
+
+    for register in _registrations():
+        register(sub)
+    return parser
+
+
+def _registrations():
+    """Subcommands contributed by other modules (each a ``register(subparsers)``)."""
+    from .analysis import commands as analysis_commands
+
+    out = [analysis_commands.register]
+    for module in (
+        "poregrain.validation.commands",
+        "poregrain.analysis.run_commands",
+        "poregrain.campaign",
+    ):
+        try:
+            mod = __import__(module, fromlist=["register"])
+        except ImportError:
+            continue
+        out.append(mod.register)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "run" and not args.config and not args.preset and not args.resume:
+        args.preset = "demo"
+    try:
+        return int(args.func(args) or 0)
+    except PoregrainError as err:
+        print(f"poregrain {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except ValueError as err:  # parameter classes raise ValueError naming the field
+        print(f"poregrain {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(
+            "poregrain: interrupted; a checkpoint was written (resume with --resume)",
+            file=sys.stderr,
+        )
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
