@@ -279,7 +279,12 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
                 "grains without contacts removed (loose, U14)",
                 choices=("dense", "loose"),
             ),
-            _nonneg("preparation_friction", 0.0, "grain friction during compaction"),
+            _nonneg(
+                "preparation_friction",
+                0.1,
+                "grain friction during compaction (0.1 gives 2D porosity 0.177 for the "
+                "24x70 layer at 2.4 MPa; the paper reports 0.1719)",
+            ),
             Field(
                 "packing_cache",
                 str,

@@ -142,7 +142,7 @@ def prepare_layer(
     contact: HertzMindlin | None = None,
     seed: int = 1,
     preparation: str = "dense",
-    friction: float = 0.0,
+    friction: float = 0.1,
     cache: str | os.PathLike | None = None,
     use_cache: bool = True,
     progress: Callable[[int, dict], None] | None = None,
