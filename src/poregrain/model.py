@@ -391,9 +391,9 @@ class Model:
         out = {
             "porosity": layer_porosity(s, self.box),
             "wall_height": self.box.height,
-            "shear_stress": tau,
-            "normal_stress": self.wall[5] / area,
-            "friction": tau / sigma if sigma > 0 else float("nan"),
+            "shear_stress": float(tau),
+            "normal_stress": float(self.wall[5] / area),
+            "friction": float(tau / sigma) if sigma > 0 else float("nan"),
             "coordination": coord,
             "kinetic_energy": ke,
         }
