@@ -52,6 +52,7 @@ __all__ = [
     "pressure_extremum",
     "pressure_profiles",
     "run_parameters",
+    "save_analysis",
     "steady_state",
     "undrained_response",
     "write_analysis",
@@ -656,9 +657,9 @@ def analyze_run(
     """
     from poregrain.write.hdf5 import find_output, read_timeseries
 
+    if not Path(directory).exists():
+        raise FileNotFoundError(f"{directory} does not exist")
     path = find_output(directory)
-    if not path.exists():
-        raise FileNotFoundError(f"no output.h5 in {directory}")
     root = path.parent
     ts = read_timeseries(path)
     if "time" not in ts or ts["time"].size == 0:
@@ -689,7 +690,12 @@ def write_analysis(
     Returns:
         The path of ``analysis.json`` (written atomically; NaN/inf become ``null``).
     """
-    result = analyze_run(directory, rate_source=rate_source, figures=figures)
+    return save_analysis(analyze_run(directory, rate_source=rate_source, figures=figures))
+
+
+def save_analysis(result: Mapping[str, Any]) -> Path:
+    """Write an :func:`analyze_run` result to ``<its directory>/analysis.json`` (atomically;
+    NaN/inf become ``null``); returns the path."""
     out = Path(result["directory"]) / ANALYSIS_FILE
     tmp = out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(jsonable(result), indent=1))
