@@ -143,29 +143,14 @@ def advance_coupled_parallel(
     n_bottom = ip[2]
     length = rp[4]
     for s in range(n_steps):
-        st, bad = engine.contact_forces_parallel(
-            pos,
-            vel,
-            omega,
-            pair_i,
-            pair_j,
-            spring,
-            pconst,
-            m,
-            rp,
-            ip,
-            dt,
-            force,
-            torque,
-            pair_buf,
-            start,
-            entries,
+        st, bad = engine.pair_forces_parallel(
+            pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, pair_buf
         )
         if st != OK:
             info[0] = st
             info[1] = bad
             return s
-        st, bad = engine.integrate_parallel(
+        st, bad = engine.gather_integrate_parallel(
             pos,
             vel,
             omega,
@@ -180,6 +165,9 @@ def advance_coupled_parallel(
             wall,
             dt,
             d2buf,
+            pair_buf,
+            start,
+            entries,
         )
         fb, ft = fk.fluid_step(
             P,

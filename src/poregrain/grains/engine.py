@@ -117,27 +117,9 @@ def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, d
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def contact_forces_parallel(
-    pos,
-    vel,
-    omega,
-    pair_i,
-    pair_j,
-    spring,
-    pconst,
-    m,
-    rp,
-    ip,
-    dt,
-    force,
-    torque,
-    pair_buf,
-    start,
-    entries,
-):
-    """Two-pass parallel version: forces per pair, then a gather per grain (CSR lists), so
-    the sums are in a fixed order (deterministic)."""
-    n = pos.shape[0]
+def pair_forces_parallel(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, pair_buf):
+    """Parallel pass over pairs: force on the first grain (fx, fy) and the two torques of
+    each pair into ``pair_buf``; updates the springs. Returns (status, pair)."""
     mode = ip[0]
     length = rp[4]
     half = 0.5 * length
@@ -187,27 +169,29 @@ def contact_forces_parallel(
         pair_buf[p, 3] = rj * ft
         if not overlap <= limit * min(ri, rj):
             flags += 1
-    for g in prange(n):
-        fx = 0.0
-        fy = 0.0
-        tq = 0.0
-        for e in range(start[g], start[g + 1]):
-            code = entries[e]
-            p = code >> 1
-            if code & 1:
-                fx -= pair_buf[p, 0]
-                fy -= pair_buf[p, 1]
-                tq += pair_buf[p, 3]
-            else:
-                fx += pair_buf[p, 0]
-                fy += pair_buf[p, 1]
-                tq += pair_buf[p, 2]
-        force[g, 0] = fx
-        force[g, 1] = fy
-        torque[g] = tq
     if flags > 0:
         return OVERLAP, -1
     return OK, -1
+
+
+@njit(inline="always")
+def _gather(g, pair_buf, start, entries):
+    """Sum the pair forces and torques on grain g in a fixed order (deterministic)."""
+    fx = 0.0
+    fy = 0.0
+    tq = 0.0
+    for e in range(start[g], start[g + 1]):
+        code = entries[e]
+        p = code >> 1
+        if code & 1:
+            fx -= pair_buf[p, 0]
+            fy -= pair_buf[p, 1]
+            tq += pair_buf[p, 3]
+        else:
+            fx += pair_buf[p, 0]
+            fy += pair_buf[p, 1]
+            tq += pair_buf[p, 2]
+    return fx, fy, tq
 
 
 @njit(inline="always")
@@ -357,25 +341,49 @@ def integrate(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, 
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def integrate_parallel(
-    pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip, wall, dt, d2buf
+def gather_integrate_parallel(
+    pos,
+    vel,
+    omega,
+    inv_mass,
+    inv_inertia,
+    force,
+    torque,
+    ext,
+    disp,
+    rp,
+    ip,
+    wall,
+    dt,
+    d2buf,
+    pair_buf,
+    start,
+    entries,
 ):
-    """Multi-threaded :func:`integrate` (the same arithmetic per grain)."""
+    """Multi-threaded gather of the pair forces and :func:`integrate` in one pass."""
     n = pos.shape[0]
     n_free = ip[1]
     n_bottom = ip[2]
     length = rp[4]
-    _wall_sums(force, torque, n_free, n_bottom, n, wall)
     lo = rp[13]
     hi = wall[1] + rp[14]
     nbad = 0
-    for g in prange(n_free):
+    for g in prange(n):
+        fx, fy, tq = _gather(g, pair_buf, start, entries)
+        if g >= n_free:
+            force[g, 0] = fx
+            force[g, 1] = fy
+            continue
+        force[g, 0] = fx
+        force[g, 1] = fy
+        torque[g] = tq
         d2buf[g] = _integrate_body(
             g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
         )
         y = pos[g, 1]
         if not (y > lo and y < hi):
             nbad += 1
+    _wall_sums(force, torque, n_free, n_bottom, n, wall)
     d2max = 0.0
     for g in range(n_free):
         if d2buf[g] > d2max:
@@ -462,31 +470,16 @@ def advance_dry_parallel(
     entries,
     d2buf,
 ):
-    """Multi-threaded :func:`advance_dry`."""
+    """Multi-threaded :func:`advance_dry` (two parallel regions per step)."""
     for s in range(n_steps):
-        st, bad = contact_forces_parallel(
-            pos,
-            vel,
-            omega,
-            pair_i,
-            pair_j,
-            spring,
-            pconst,
-            m,
-            rp,
-            ip,
-            dt,
-            force,
-            torque,
-            pair_buf,
-            start,
-            entries,
+        st, bad = pair_forces_parallel(
+            pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, pair_buf
         )
         if st != OK:
             info[0] = st
             info[1] = bad
             return s
-        st, bad = integrate_parallel(
+        st, bad = gather_integrate_parallel(
             pos,
             vel,
             omega,
@@ -501,6 +494,9 @@ def advance_dry_parallel(
             wall,
             dt,
             d2buf,
+            pair_buf,
+            start,
+            entries,
         )
         if st != OK:
             info[0] = st
