@@ -1,0 +1,46 @@
+"""The command line as a user meets it: errors, an unstable run, presets."""
+
+from __future__ import annotations
+
+import pytest
+
+from poregrain.cli import main
+from poregrain.write.checkpoint import load_latest
+from poregrain.write.hdf5 import read_timeseries
+
+
+def test_bad_key_is_one_line_error(capsys):
+    assert main(["run", "--set", "walls.normal_stres=5e6"]) == 2
+    err = capsys.readouterr().err
+    assert 'did you mean "walls.normal_stress"' in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("override, key", [
+    ("grains.young_modulus=-8e10", "grains.young_modulus"),
+    ("layer.rows=0", "layer.rows"),
+    ("fluid.viscosity=0", "fluid.viscosity"),
+    ("fluid.compressibility=-1e-10", "fluid.compressibility"),
+])
+def test_bad_values_name_the_field(capsys, override, key):
+    assert main(["run", "--set", override]) == 2
+    assert key in capsys.readouterr().err
+
+
+def test_unstable_run_stops_with_diagnosis_and_keeps_output(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", "--preset", "demo", "--set", "layer.rows=6", "--set", "run.dt=2e-6",
+                 "--set", "run.duration=0.002", "--out", str(out), "--no-progress",
+                 "--no-figures"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "step" in err and ("time step" in err or "dt" in err)
+    ts = read_timeseries(out)  # the output file stays readable
+    assert len(ts["time"]) >= 1
+    assert load_latest(out / "checkpoints").payload is not None
+
+
+def test_presets_lists_table1(capsys):
+    assert main(["presets"]) == 0
+    text = capsys.readouterr().out
+    for name in ("demo", "D1", "D12", "U13", "U14"):
+        assert name in text
