@@ -1,0 +1,201 @@
+"""Campaign runner: a reduced campaign through the real code path, resume, claims, Dask."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import pytest
+
+from poregrain import campaign
+from poregrain.errors import ConfigError
+
+TINY = ("layer.rows=6", "run.output_interval=5e-5", "run.checkpoint_interval=0.05")
+DURATION = 0.002
+PRESETS = ("D1", "U13")
+
+
+def _quiet(text: str) -> None:
+    pass
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("campaign") / "table1"
+    result = campaign.run_campaign(
+        "table1", out, workers=2, duration=DURATION, presets=PRESETS, overrides=TINY, log=_quiet
+    )
+    return out, result
+
+
+def test_reduced_campaign(finished) -> None:
+    out, result = finished
+    assert set(result["runs"]) == set(PRESETS)
+    for p in PRESETS:
+        summary = json.loads((out / p / "summary.json").read_text())
+        assert summary["stop_reason"] == "stop_time"
+        assert summary["config"]["run"]["duration"] == DURATION
+        assert (out / p / "analysis.json").exists()
+        assert result["runs"][p]["action"] == "fresh" and result["runs"][p]["error"] is None
+    report = (out / "report.md").read_text()
+    assert "| claim | runs | paper | ours | holds |" in report
+    assert "U14 steady liquefaction" in report and "not evaluated" in report
+    assert "figures/campaign_slope.png" in report and "D1/figures/timeseries.png" in report
+    assert (out / "figures" / "campaign_undrained.png").exists()
+    data = json.loads((out / "campaign.json").read_text())
+    assert {c["key"] for c in data["claims"]} == {c[0] for c in campaign.CLAIMS}
+    assert all(row["total_wall_s"] > 0 for row in data["table"])
+    assert data["settings"]["duration"] == DURATION
+
+
+def test_resume_after_interruption(finished) -> None:
+    out, first = finished
+    d1_summary = (out / "D1" / "summary.json").stat().st_mtime_ns
+    u13 = out / "U13"
+    rows_before = _rows(u13)
+    # an interrupted run: no summary, output.h5 past the newest checkpoint it will resume from
+    (u13 / "summary.json").unlink()
+    checkpoints = sorted((u13 / "checkpoints").glob("checkpoint_*.npz"))
+    assert checkpoints, "checkpoint_interval=0.05 s should have left checkpoints"
+    for extra in checkpoints[1:]:
+        extra.unlink()
+    assert campaign.plan_run(out / "D1", _config("D1")) == campaign.SKIP
+    assert campaign.plan_run(u13, _config("U13")) == campaign.RESUME
+    result = campaign.run_campaign(
+        "table1", out, workers=1, duration=DURATION, presets=PRESETS, overrides=TINY, log=_quiet
+    )
+    assert result["runs"]["D1"]["action"] == "skip"
+    assert (out / "D1" / "summary.json").stat().st_mtime_ns == d1_summary
+    assert result["runs"]["U13"]["action"] == "resume"
+    assert json.loads((u13 / "summary.json").read_text())["stop_reason"] == "stop_time"
+    assert _rows(u13) == rows_before  # the resumed file is the uninterrupted one
+    legs = json.loads((u13 / campaign.LEGS_FILE).read_text())
+    assert [leg["action"] for leg in legs] == ["fresh", "resume"]
+
+
+def test_fresh_without_checkpoint_and_refused_mismatch(finished, tmp_path: Path) -> None:
+    out, _ = finished
+    import shutil
+
+    copy = tmp_path / "D1"
+    shutil.copytree(out / "D1", copy)
+    (copy / "summary.json").unlink()
+    shutil.rmtree(copy / "checkpoints")
+    assert campaign.plan_run(copy, _config("D1")) == campaign.FRESH
+    with pytest.raises(ConfigError, match="another configuration"):
+        campaign.plan_run(copy, _config("D1", duration=0.003))
+    with pytest.raises(ConfigError, match="another configuration"):
+        campaign.run_campaign(
+            "table1", out, duration=0.003, presets=["D1"], overrides=TINY, log=_quiet
+        )
+
+
+def _config(preset: str, duration: float = DURATION):
+    return campaign._config_for(preset, duration, TINY)
+
+
+def _rows(run: Path) -> list[float]:
+    from poregrain.write.hdf5 import read_timeseries
+
+    return read_timeseries(run)["time"].tolist()
+
+
+def test_bad_arguments(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="unknown campaign"):
+        campaign.run_campaign("table2", tmp_path)
+    with pytest.raises(ConfigError):
+        campaign.run_campaign("table1", tmp_path, presets=["D99"])
+    with pytest.raises(ConfigError, match="workers"):
+        campaign.run_campaign("table1", tmp_path, workers=0, presets=["D1"])
+    assert not any(tmp_path.iterdir())  # refused before anything ran
+
+
+def _analysis(**parts) -> dict:
+    base = {
+        "parameters": {"drained": True, "undrained": False, "k0": 1e-12, "de": 1e-3},
+        "correlations": {"r_rate": -0.9, "r_porosity": 0.1},
+        "extremum_slope": {"slope": 100.0, "ratio_eq36": 1.2, "ratio_model": 1.0},
+        "undrained": {},
+        "liquefaction": {"count": 0, "friction_min": 0.2, "events": []},
+        "steady": {
+            "pressure_over_sigma_n": 0.0,
+            "friction": 0.5,
+            "pressure_mean_run": 0.0,
+            "r_friction_pressure": 0.0,
+        },
+    }
+    for key, value in parts.items():
+        base[key] = {**base[key], **value}
+    return base
+
+
+def test_claims() -> None:
+    analyses = {
+        "D1": _analysis(),
+        "D2": _analysis(correlations={"r_rate": -0.3, "r_porosity": 0.1}),
+        "D9": _analysis(extremum_slope={"slope": 1.0, "ratio_eq36": 3.0, "ratio_model": 2.5}),
+        "D11": _analysis(
+            liquefaction={"count": 1, "events": [{"start": 0.32, "pressure_mean": 1.9e6}]}
+        ),
+        "U13": _analysis(
+            undrained={"ratio": 1.05, "slope": 1.5e10, "phi_initial": 0.17},
+            steady={"pressure_mean_run": -1e5, "r_friction_pressure": -0.8},
+        ),
+        "U14": _analysis(
+            undrained={"ratio": 0.8}, steady={"pressure_over_sigma_n": 0.97, "friction": 0.01}
+        ),
+    }
+    claims = {c["key"]: c for c in campaign.evaluate_claims(analyses)}
+    assert claims["rate_not_porosity"]["holds"] == "no"  # D2's r is too weak
+    assert "D2: r(P̄,dΦ/dt) -0.30" in claims["rate_not_porosity"]["ours"]
+    assert claims["fig18_slope"]["holds"] == "no"  # D9 off by 3
+    assert claims["eq34_undrained"]["holds"] == "no"  # U14 20 % off
+    assert claims["liquefaction_d11_d12"]["holds"] == "yes"
+    assert claims["liquefaction_d11_d12"]["missing"] == ["D12"]
+    assert claims["no_liquefaction_d1_d5"]["holds"] == "yes"
+    assert claims["u13_hardening"]["holds"] == "yes"
+    assert claims["u14_steady_liquefaction"]["holds"] == "yes"
+    none = campaign.evaluate_claims({})
+    assert {c["holds"] for c in none} == {"not evaluated"}
+
+
+def test_cli_registration(tmp_path: Path, capsys) -> None:
+    parser = argparse.ArgumentParser(prog="poregrain")
+    campaign.register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["campaign", "table1", "--out", str(tmp_path), "--duration", "-1"])
+    assert args.func(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("poregrain campaign: error:") and "\n" not in err
+    args = parser.parse_args(
+        ["campaign", "table1", "--out", str(tmp_path), "--presets", "D1,X", "--set", "a.b=1"]
+    )
+    assert args.presets == "D1,X" and args.set == ["a.b=1"]
+    assert args.func(args) == 2
+
+
+def test_main_cli_knows_campaign() -> None:
+    from poregrain.cli import build_parser
+
+    args = build_parser().parse_args(["campaign", "table1", "--out", "x", "--workers", "3"])
+    assert args.func is campaign._campaign_command
+
+
+def test_dask_local_cluster(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        result = campaign.run_campaign(
+            "table1",
+            tmp_path / "dask",
+            duration=DURATION,
+            presets=["D1"],
+            scheduler=cluster.scheduler_address,
+            overrides=TINY,
+            log=_quiet,
+        )
+    rec = result["runs"]["D1"]
+    assert rec["error"] is None and rec["stop_reason"] == "stop_time"
+    assert rec["pid"] != __import__("os").getpid()  # ran on the cluster's worker
+    assert (tmp_path / "dask" / "report.md").exists()
