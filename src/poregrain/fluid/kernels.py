@@ -3,7 +3,7 @@
 Three layers (style.md rule 4):
 
 * **Law** (scalar, ``@njit(inline="always")``): `carman_kozeny` (Eq. 24), `harmonic_mean`,
-  `log_odds` (the exact integral of Eq. 18's porosity-rate forcing).
+  `log_odds` (the exact integral of Eq. 18's porosity-rate forcing), `log1p_series`.
 * **Loop** (``@njit(cache=True)``, arrays in, preallocated outputs written): grain → grid
   deposits (Eqs. 19–22), the implicit pressure solve (Eq. 15/18), grid → grain forces (Eq. 8).
 * **Entry point**: `fluid_step` / `fluid_init`, called by the grain engine from its compiled
@@ -21,13 +21,29 @@ Grain arrays follow docs/architecture.md: free grains ``[0, n_free)``, bottom wa
 
 Packing of ``iparams`` (int64) and ``rparams`` (float64): the ``IP_*`` and ``RP_*`` indices
 below. ``work`` (float64, `work_size` long) holds the sub-step clock, the cached node field
-``∇P/(1−Φ)`` and scratch; its layout is the ``W_*`` offsets.
+``∇P/(1−Φ)`` and scratch; its layout is the ``W_*`` offsets and the node blocks listed at
+``N_NODE_BLOCKS`` (each ``ny·nx``, row-major, node ``(i, j)`` at ``i·nx + j``).
+
+Speed
+-----
+`fluid_step` makes two passes over the grains (the solid-area deposit at the new positions and
+the force gather of the new ∇P/(1−Φ) at the same positions: the force must see the pressure
+solved at those positions, so the two cannot share one pass) and a handful of passes over the
+nodes, each written so that it vectorises: one fused pass for Φ, the forcing, k(Φ) and
+Φ_prev, one for the face transmissibilities, the two ADI sweeps solved for all lines at once
+(the elimination runs across the lines, so its chain of divisions is not serial) and one for
+the gradient. The hot loops use ``fastmath`` with the flags `FASTMATH` (no ``nnan``/``ninf``:
+NaN and inf propagate as without it).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
+
+#: LLVM fast-math flags of the hot loops: reassociation, contraction to FMA, reciprocals,
+#: approximate functions and no signed zeros — but NaN/inf semantics kept (no nnan, ninf).
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 # --- iparams layout ------------------------------------------------------------------------
 IP_NX = 0
@@ -69,12 +85,22 @@ W_ELAPSED = 1  # time since the last fluid solve [s]
 W_MEAN_DPHIDT = 2  # area-weighted mean dΦ/dt over the last solve interval [1/s]
 W_N_SOLVES = 3  # number of fluid solves so far
 W_HEADER = 8
-N_NODE_BLOCKS = 9  # gx, gy, perm, div, ux_num, ux_den, uy_num, uy_den, solid_free
-N_LINE_BLOCKS = 9  # tridiagonal scratch, each max(nx, ny) long
+#: Node blocks: 0 gx, 1 gy (the cached ∇P/(1−Φ), state), 2 perm, 3 div / x-face
+#: transmissibilities, 4 ux_num / y-face transmissibilities, 5 ux_den / elimination factors,
+#: 6 uy_num / cyclic correction vector, 7 uy_den / forcing increments, 8 solid_free (state;
+#: the free-grain solid area while depositing). Blocks 2–7 are scratch of one solve.
+N_NODE_BLOCKS = 9
+#: Line scratch, each max(nx, ny) long: 0 bottom wall area, 1 top wall area, 2 row storage
+#: factors, 3 row diagonals b_0 of the cyclic solve.
+N_LINE_BLOCKS = 9
+B_GX, B_GY, B_PERM, B_TX, B_TY, B_ELIM, B_CYC, B_DLOG, B_SOLID = 0, 1, 2, 3, 4, 5, 6, 7, 8
 
 #: Porosity is clipped to [PHI_MIN, PHI_MAX] on the nodes (keeps k, 1/(1-Φ) and ln Φ finite).
 PHI_MIN = 1e-3
 PHI_MAX = 1.0 - 1e-3
+
+#: |u| below which ln(1+u) is its degree-7 Taylor polynomial (relative error < u⁷/8 < 2e-22).
+LOG1P_SERIES_MAX = 1e-3
 
 
 @njit(cache=True)
@@ -115,6 +141,18 @@ def log_odds(phi):
 
 
 @njit(inline="always")
+def log1p_series(u):
+    """ln(1+u) by its Taylor polynomial to u⁷ [-]; accurate to < 2e-22 relative for
+    |u| < `LOG1P_SERIES_MAX` (and, unlike ``log(1+u)``, not limited by the rounding of 1+u)."""
+    q = 1.0 / 6.0 - u * (1.0 / 7.0)
+    q = 0.2 - u * q
+    q = 0.25 - u * q
+    q = 1.0 / 3.0 - u * q
+    q = 0.5 - u * q
+    return u * (1.0 - u * q)
+
+
+@njit(inline="always")
 def clip(v, lo, hi):
     if v < lo:
         return lo
@@ -133,6 +171,7 @@ def node_weights(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
     Returns (j0, j1, i0, i1, wx, wy): the point's weight on node (i, j) is
     ``(1-wx)`` for j0, ``wx`` for j1, times ``(1-wy)`` for i0, ``wy`` for i1. x is periodic
     (positions within one period of [0, Lx) are wrapped); y is clamped to the wall lines.
+    A NaN coordinate gives NaN weights on valid nodes (never an index outside the grid).
     """
     fx = x * inv_dx
     fl = np.floor(fx)
@@ -142,6 +181,8 @@ def node_weights(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
         j0 -= nx
     elif j0 < 0:
         j0 += nx
+    if j0 < 0 or j0 >= nx:  # NaN (or beyond one period)
+        j0 = 0
     j1 = j0 + 1
     if j1 == nx:
         j1 = 0
@@ -153,13 +194,76 @@ def node_weights(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
     i0 = int(fy)
     if i0 > ny - 2:
         i0 = ny - 2
+    if i0 < 0:  # NaN
+        i0 = 0
     wy = fy - i0
     return j0, j1, i0, i0 + 1, wx, wy
+
+
+@njit(inline="always")
+def grain_cell(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
+    """`node_weights` as flat node indices: (k00, k01, k10, k11, wx, wy), ``k_ab`` the index
+    ``i·nx + j`` (uint64, never outside the grid) of node (i0 + a, j0 + b)."""
+    fx = x * inv_dx
+    fl = np.floor(fx)
+    wx = fx - fl
+    j0 = int(fl)
+    j0 = j0 - nx if j0 >= nx else j0
+    j0 = j0 + nx if j0 < 0 else j0
+    j0 = j0 if (j0 >= 0 and j0 < nx) else 0  # NaN (or beyond one period)
+    d1 = 1 if j0 < nx - 1 else 1 - nx
+    fy = (y - y_bottom) * inv_dy
+    if fy < 0.0:
+        fy = 0.0
+    elif fy > ny - 1.0:
+        fy = ny - 1.0
+    i0 = int(fy)
+    i0 = ny - 2 if i0 > ny - 2 else i0
+    i0 = 0 if i0 < 0 else i0  # NaN
+    wy = fy - i0
+    k = i0 * nx + j0
+    return (uint64(k), uint64(k + d1), uint64(k + nx), uint64(k + nx + d1), wx, wy)
 
 
 # =============================================================================================
 # Loop layer: grain -> grid
 # =============================================================================================
+@njit(cache=True, fastmath=FASTMATH)
+def deposit_areas(As, wall_b, wall_t, pos, radius, n_free, n_bottom, nx, ny, inv_dx, inv_dy,
+                  y_bottom):  # fmt: skip
+    """Solid areas on the nodes [m²], Eq. 21 (overwrites flat ``As`` (ny·nx), ``wall_b``,
+    ``wall_t`` (nx)).
+
+    Free grains deposit πR² with the bilinear weights of Eq. 19 into ``As``; bottom (top)
+    wall half grains deposit their inner half πR²/2 onto row 0 (ny−1) with x weights only,
+    into ``wall_b`` (``wall_t``).
+    """
+    As[:] = 0.0
+    wall_b[:] = 0.0
+    wall_t[:] = 0.0
+    for p in range(n_free):
+        k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], pos[p, 1], nx, ny, inv_dx, inv_dy,
+                                                y_bottom)  # fmt: skip
+        a = np.pi * radius[p] * radius[p]
+        a1 = a * wy
+        a0 = a - a1
+        As[k00] += a0 - a0 * wx
+        As[k01] += a0 * wx
+        As[k10] += a1 - a1 * wx
+        As[k11] += a1 * wx
+    n_wall0 = n_free + n_bottom
+    for p in range(n_free, pos.shape[0]):
+        k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], y_bottom, nx, ny, inv_dx, inv_dy,
+                                                y_bottom)  # fmt: skip
+        a = 0.5 * np.pi * radius[p] * radius[p]
+        if p < n_wall0:
+            wall_b[k00] += a - a * wx
+            wall_b[k01] += a * wx
+        else:
+            wall_t[k00] += a - a * wx
+            wall_t[k01] += a * wx
+
+
 @njit(cache=True)
 def deposit_solid_area(As, As_wall, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top):
     """Weighted solid area A_s on the nodes [m²], Eq. 21 (overwrites (ny, nx) ``As``, ``As_wall``).
@@ -168,26 +272,9 @@ def deposit_solid_area(As, As_wall, pos, radius, n_free, n_bottom, Lx, y_bottom,
     deposit their inner half πR²/2 onto their own wall row (x weights only) into ``As_wall``.
     """
     ny, nx = As.shape
-    dx = Lx / nx
-    dy = (y_top - y_bottom) / (ny - 1)
-    idx = 1.0 / dx
-    idy = 1.0 / dy
-    As[:, :] = 0.0
     As_wall[:, :] = 0.0
-    n = pos.shape[0]
-    for p in range(n):
-        a = np.pi * radius[p] * radius[p]
-        if p < n_free:
-            j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, idx, idy, y_bottom)
-            As[i0, j0] += (1.0 - wx) * (1.0 - wy) * a
-            As[i0, j1] += wx * (1.0 - wy) * a
-            As[i1, j0] += (1.0 - wx) * wy * a
-            As[i1, j1] += wx * wy * a
-        else:
-            row = 0 if p < n_free + n_bottom else ny - 1
-            j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], y_bottom, nx, ny, idx, idy, y_bottom)
-            As_wall[row, j0] += (1.0 - wx) * 0.5 * a
-            As_wall[row, j1] += wx * 0.5 * a
+    deposit_areas(As.reshape(ny * nx), As_wall[0], As_wall[ny - 1], pos, radius, n_free,
+                  n_bottom, nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom), y_bottom)  # fmt: skip
 
 
 @njit(cache=True)
@@ -201,10 +288,10 @@ def porosity_from_area(phi, solid_free, As, As_wall, dx, dy, clip_lo, clip_hi):
     """
     ny, nx = phi.shape
     for i in range(ny):
-        area = dx * dy if (i > 0 and i < ny - 1) else 0.5 * dx * dy
+        inv_area = 1.0 / (dx * dy) if (i > 0 and i < ny - 1) else 2.0 / (dx * dy)
         for j in range(nx):
-            free = As[i, j] / area
-            total = free + As_wall[i, j] / area
+            free = As[i, j] * inv_area
+            total = free + As_wall[i, j] * inv_area
             phi[i, j] = clip(1.0 - total, clip_lo, clip_hi)
             solid_free[i, j] = clip(free, 1.0 - clip_hi, 1.0)
 
@@ -329,65 +416,231 @@ def velocity_divergence(div, ux, uy, v_bottom, v_top, dx, dy):
 
 
 # =============================================================================================
-# Loop layer: pressure
+# Loop layer: node fields
 # =============================================================================================
+@njit(inline="always")
+def _permeability(phi, kc, use_floor, k_floor, use_cap, k_cap):
+    k = carman_kozeny(phi, kc)
+    if use_floor and k < k_floor:
+        k = k_floor
+    if use_cap and k > k_cap:
+        k = k_cap
+    return k
+
+
 @njit(cache=True)
 def permeability_field(perm, phi, kc, use_floor, k_floor, use_cap, k_cap):
     """Node permeability k(Φ) [m²] by Eq. 24, optionally clipped to [k_floor, k_cap]."""
     ny, nx = phi.shape
     for i in range(ny):
         for j in range(nx):
-            k = carman_kozeny(phi[i, j], kc)
-            if use_floor and k < k_floor:
-                k = k_floor
-            if use_cap and k > k_cap:
-                k = k_cap
-            perm[i, j] = k
+            perm[i, j] = _permeability(phi[i, j], kc, use_floor, k_floor, use_cap, k_cap)
 
 
-@njit(cache=True)
-def thomas(a, b, c, d, x, cp, n):
-    """Solve the tridiagonal system a_i x_{i-1} + b_i x_i + c_i x_{i+1} = d_i (i < n).
+@njit(cache=True, fastmath=FASTMATH)
+def update_nodes(phi, phi_prev, solid, P, div, dlog, perm, wall_b, wall_t, nx, ny, dx, dy,
+                 dt_f, solve, forcing, beta, kc, use_floor, k_floor, use_cap, k_cap):  # fmt: skip
+    """One fused pass over the (flat, ny·nx) nodes after the deposit; returns Σ_n w_n (Φ_n −
+    Φ_prev,n) (w = 1 inside, 1/2 on the wall rows).
 
-    ``cp`` is scratch (n). One division per row.
+    On entry ``solid`` holds the free-grain solid area and ``wall_b``/``wall_t`` the wall
+    half-grain areas. Writes Φ (Eq. 20, clipped to [PHI_MIN, PHI_MAX]), the free-grain solid
+    fraction ``solid`` (clipped to >= 1 − PHI_MAX), and — if ``solve`` — adds the forcing
+    increment to P and writes k(Φ) (Eq. 24) into ``perm``; then ``phi_prev = phi``.
+
+    Forcing: porosity_rate (Eq. 18), ``ΔP = −(1/β)[ln(Φ/(1−Φ)) − ln(Φ_prev/(1−Φ_prev))]``
+    evaluated as ln(1+u), u = (Φ − Φ_prev)/(Φ_prev (1−Φ)) (`log1p_series` for |u| <
+    `LOG1P_SERIES_MAX`, else ``log1p``): exactly 0 where Φ = Φ_prev, accurate also where the
+    odds ratio rounds to 1, and a closed porosity cycle returns P; velocity_divergence (Eq. 15),
+    ``ΔP = −Δt ∇·u_s/(βΦ)`` with ``div`` = ∇·u_s. ``dlog`` is scratch (ny·nx).
     """
-    inv = 1.0 / b[0]
-    x[0] = d[0] * inv
-    for i in range(1, n):
-        cp[i] = c[i - 1] * inv
-        inv = 1.0 / (b[i] - a[i] * cp[i])
-        x[i] = (d[i] - a[i] * x[i - 1]) * inv
-    for i in range(n - 2, -1, -1):
-        x[i] -= cp[i + 1] * x[i + 1]
+    n = nx * ny
+    inv_area = 1.0 / (dx * dy)
+    inv_half = 2.0 * inv_area
+    lo = PHI_MIN
+    hi = PHI_MAX
+    s_lo = 1.0 - PHI_MAX
+    # wall rows: free-grain and wall half-grain areas over the half control area
+    for j in range(nx):
+        free = solid[j] * inv_half
+        solid[j] = free
+        phi[j] = 1.0 - (free + wall_b[j] * inv_half)
+        k = n - nx + j
+        free = solid[k] * inv_half
+        solid[k] = free
+        phi[k] = 1.0 - (free + wall_t[j] * inv_half)
+    for k in range(nx, n - nx):
+        free = solid[k] * inv_area
+        solid[k] = free
+        phi[k] = 1.0 - free
+    acc_wall = 0.0
+    acc = 0.0
+    for k in range(n):
+        f = clip(phi[k], lo, hi)
+        phi[k] = f
+        solid[k] = clip(solid[k], s_lo, 1.0)
+        d = f - phi_prev[k]
+        if k < nx or k >= n - nx:
+            acc_wall += d
+        else:
+            acc += d
+    if solve:
+        if forcing == FORCING_POROSITY_RATE:
+            n_big = 0
+            for k in range(n):
+                p1 = phi[k]
+                p0 = phi_prev[k]
+                u = (p1 - p0) / (p0 * (1.0 - p1))
+                dlog[k] = log1p_series(u)
+                n_big += abs(u) >= LOG1P_SERIES_MAX
+            if n_big > 0:
+                for k in range(n):
+                    p1 = phi[k]
+                    p0 = phi_prev[k]
+                    u = (p1 - p0) / (p0 * (1.0 - p1))
+                    if abs(u) >= LOG1P_SERIES_MAX:
+                        dlog[k] = np.log1p(u)
+            inv_beta = 1.0 / beta
+            for k in range(n):
+                P[k] -= dlog[k] * inv_beta
+        else:
+            for k in range(n):
+                P[k] -= dt_f * div[k] / (beta * phi[k])
+        for k in range(n):
+            perm[k] = _permeability(phi[k], kc, use_floor, k_floor, use_cap, k_cap)
+    for k in range(n):
+        phi_prev[k] = phi[k]
+    return acc + 0.5 * acc_wall
 
 
-@njit(cache=True)
-def cyclic_thomas(a, b, c, d, x, z, cp, n):
-    """Solve the periodic tridiagonal system a_i x_{i-1} + b_i x_i + c_i x_{i+1} = d_i with
-    x_{-1} = x_{n-1}, x_n = x_0 (n >= 3), by Sherman–Morrison (Numerical Recipes' ``cyclic``):
-    both right-hand sides (d and the rank-one vector u) share one forward elimination.
-    ``z``, ``cp`` are scratch (n); ``b`` is not modified.
+# =============================================================================================
+# Loop layer: pressure
+# =============================================================================================
+@njit(cache=True, fastmath=FASTMATH)
+def face_transmissibilities(tx, ty, perm, nx, ny, dt, dx, dy, eta):
+    """Face transmissibilities × Δt [m³/Pa] of the finite-volume Eq. 15 (flat ny·nx arrays).
+
+    ``tx[i·nx + j]`` for the face (i, j)→(i, j+1) (periodic), ``Δt k_f h_i/(η dx)`` with
+    h_i = dy inside and dy/2 on the wall rows; ``ty[i·nx + j]`` for (i, j)→(i+1, j)
+    (i < ny−1), ``Δt k_f dx/(η dy)``; k_f is the harmonic mean of the two node values.
     """
-    alpha = c[n - 1]
-    beta = a[0]
-    gamma = -b[0]
-    # modified diagonal: b0 - gamma, b_{n-1} - alpha beta / gamma; rhs u = (gamma, 0.., alpha)
-    inv = 1.0 / (b[0] - gamma)
-    x[0] = d[0] * inv
-    z[0] = gamma * inv
-    for i in range(1, n):
-        cp[i] = c[i - 1] * inv
-        bi = b[i] - alpha * beta / gamma if i == n - 1 else b[i]
-        inv = 1.0 / (bi - a[i] * cp[i])
-        x[i] = (d[i] - a[i] * x[i - 1]) * inv
-        ui = alpha if i == n - 1 else 0.0
-        z[i] = (ui - a[i] * z[i - 1]) * inv
-    for i in range(n - 2, -1, -1):
-        x[i] -= cp[i + 1] * x[i + 1]
-        z[i] -= cp[i + 1] * z[i + 1]
-    fact = (x[0] + beta * x[n - 1] / gamma) / (1.0 + z[0] + beta * z[n - 1] / gamma)
-    for i in range(n):
-        x[i] -= fact * z[i]
+    gx_in = dt * dy / (dx * eta)
+    for i in range(ny):
+        g = gx_in if (i > 0 and i < ny - 1) else 0.5 * gx_in
+        o = i * nx
+        for j in range(nx - 1):
+            tx[o + j] = g * harmonic_mean(perm[o + j], perm[o + j + 1])
+        tx[o + nx - 1] = g * harmonic_mean(perm[o + nx - 1], perm[o])
+    gy = dt * dx / (dy * eta)
+    for k in range(nx * (ny - 1)):
+        ty[k] = gy * harmonic_mean(perm[k], perm[k + nx])
+    for k in range(nx * (ny - 1), nx * ny):
+        ty[k] = 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def adi_sweeps(P, phi, tx, ty, e, z, sc, b0, nx, ny, dx, dy, dt, beta, bc_bottom, p_bottom,
+               cond_bottom, bc_top, p_top, cond_top):  # fmt: skip
+    """Backward-Euler x-sweep (periodic) then y-sweep of Eq. 15's diffusion on flat (ny·nx)
+    arrays, in place in P, with `face_transmissibilities` ``tx``, ``ty`` (see
+    `implicit_diffusion` for the scheme and the boundary rows).
+
+    All lines of a sweep are eliminated together (Thomas' algorithm across the lines; the
+    x-lines by Sherman–Morrison for the periodic corner), so the divisions of one line do not
+    wait on each other. ``e``, ``z`` (ny·nx), ``sc``, ``b0`` (ny) are scratch.
+    """
+    n = nx * ny
+    # storage factor β dx h_i per row
+    for i in range(ny):
+        sc[i] = beta * dx * (dy if (i > 0 and i < ny - 1) else 0.5 * dy)
+    if bc_bottom == BC_DRAINED:
+        for j in range(nx):
+            P[j] = p_bottom
+    if bc_top == BC_DRAINED:
+        for j in range(nx):
+            P[n - nx + j] = p_top
+    i_lo = 1 if bc_bottom == BC_DRAINED else 0
+    i_hi = ny - 1 if bc_top == BC_DRAINED else ny  # exclusive
+    # ---- x-sweep (periodic; cyclic tridiagonal by Sherman–Morrison, NR's ``cyclic``) ----
+    # row i: a_j = −t_{j−1}, c_j = −t_j, b_j = s_j + t_{j−1} + t_j; γ = −b_0,
+    # modified b_0' = 2 b_0, b_{n−1}' = b_{n−1} + t_{n−1}²/b_0, u = (γ, 0, .., −t_{n−1}).
+    # Elimination factor e_j = t_j / (pivot_j); back substitution x_j += e_j x_{j+1}.
+    if nx >= 3:
+        for i in range(i_lo, i_hi):
+            k = i * nx
+            tl = tx[k + nx - 1]
+            s = sc[i] * phi[k]
+            b = s + tl + tx[k]
+            b0[i] = b
+            inv = 1.0 / (2.0 * b)
+            P[k] = s * P[k] * inv
+            z[k] = -b * inv
+            e[k] = tx[k] * inv
+        for j in range(1, nx - 1):
+            for i in range(i_lo, i_hi):
+                k = i * nx + j
+                tl = tx[k - 1]
+                tj = tx[k]
+                s = sc[i] * phi[k]
+                inv = 1.0 / (s + tl + tj - tl * e[k - 1])
+                P[k] = (s * P[k] + tl * P[k - 1]) * inv
+                z[k] = tl * z[k - 1] * inv
+                e[k] = tj * inv
+        for i in range(i_lo, i_hi):
+            k = i * nx + nx - 1
+            tl = tx[k - 1]
+            tj = tx[k]
+            s = sc[i] * phi[k]
+            inv = 1.0 / (s + tl + tj + tj * tj / b0[i] - tl * e[k - 1])
+            P[k] = (s * P[k] + tl * P[k - 1]) * inv
+            z[k] = (tl * z[k - 1] - tj) * inv
+        for j in range(nx - 2, -1, -1):
+            for i in range(i_lo, i_hi):
+                k = i * nx + j
+                P[k] += e[k] * P[k + 1]
+                z[k] += e[k] * z[k + 1]
+        for i in range(i_lo, i_hi):
+            k = i * nx
+            r = tx[k + nx - 1] / b0[i]  # β/γ of Sherman–Morrison
+            fact = (P[k] + r * P[k + nx - 1]) / (1.0 + z[k] + r * z[k + nx - 1])
+            for j in range(nx):
+                P[k + j] -= fact * z[k + j]
+    # ---- y-sweep (all columns at once; the inner loops run along the rows) ----
+    s0 = sc[0]
+    if bc_bottom == BC_DRAINED:
+        for j in range(nx):
+            P[j] = p_bottom
+            e[j] = 0.0
+    else:
+        g = dt * cond_bottom * dx if bc_bottom == BC_PARTIAL else 0.0
+        for j in range(nx):
+            s = s0 * phi[j]
+            inv = 1.0 / (s + ty[j] + g)
+            P[j] = (s * P[j] + g * p_bottom) * inv
+            e[j] = ty[j] * inv
+    for i in range(1, ny - 1):
+        si = sc[i]
+        o = i * nx
+        for k in range(o, o + nx):
+            td = ty[k - nx]
+            s = si * phi[k]
+            inv = 1.0 / (s + td + ty[k] - td * e[k - nx])
+            P[k] = (s * P[k] + td * P[k - nx]) * inv
+            e[k] = ty[k] * inv
+    o = n - nx
+    if bc_top == BC_DRAINED:
+        for k in range(o, n):
+            P[k] = p_top
+    else:
+        g = dt * cond_top * dx if bc_top == BC_PARTIAL else 0.0
+        st = sc[ny - 1]
+        for k in range(o, n):
+            td = ty[k - nx]
+            s = st * phi[k]
+            inv = 1.0 / (s + td + g - td * e[k - nx])
+            P[k] = (s * P[k] + g * p_top + td * P[k - nx]) * inv
+    for k in range(n - nx - 1, -1, -1):
+        P[k] += e[k] * P[k + nx]
 
 
 @njit(cache=True)
@@ -424,105 +677,52 @@ def implicit_diffusion(
     Boundary rows (control area dx·dy/2): drained → P = P_b; undrained → zero flux; partially
     drained → Robin, an extra conductance ``cond·dx`` [m²/(Pa s)] to the reservoir P_b.
 
+    This is the stand-alone form (it allocates its node scratch); `fluid_step` runs
+    `face_transmissibilities` and `adi_sweeps` on its work array.
+
     Args:
         P: pressure (ny, nx) [Pa], updated in place.
         phi: porosity (ny, nx) [-] (storage βΦ).
         perm: node permeability (ny, nx) [m²].
         dt: time step [s]. dx, dy: grid spacings [m]. beta [1/Pa], eta [Pa s].
         bc_*: BC_DRAINED / BC_UNDRAINED / BC_PARTIAL; p_* [Pa]; cond_* = k_b/(ηδ) [m/(Pa s)].
-        line: scratch of at least 9 max(nx, ny) float64.
+        line: scratch of at least 4 max(nx, ny) float64.
     """
     ny, nx = P.shape
     m = max(nx, ny)
-    a = line[0:m]
-    b = line[m : 2 * m]
-    c = line[2 * m : 3 * m]
-    d = line[3 * m : 4 * m]
-    x = line[4 * m : 5 * m]
-    z = line[5 * m : 6 * m]
-    cp = line[6 * m : 7 * m]
-    t = line[7 * m : 8 * m]
-    if bc_bottom == BC_DRAINED:
-        P[0, :] = p_bottom
-    if bc_top == BC_DRAINED:
-        P[ny - 1, :] = p_top
-    # ---- x-sweep (periodic) ----
-    if nx >= 3:
-        for i in range(ny):
-            if (i == 0 and bc_bottom == BC_DRAINED) or (i == ny - 1 and bc_top == BC_DRAINED):
-                continue
-            h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
-            geo = dt * h / (dx * eta)
-            sc = beta * dx * h
-            for j in range(nx):  # t[j]: face j -> j+1
-                jp = j + 1 if j < nx - 1 else 0
-                t[j] = geo * harmonic_mean(perm[i, j], perm[i, jp])
-            for j in range(nx):
-                tl = t[j - 1] if j > 0 else t[nx - 1]
-                s = sc * phi[i, j]
-                a[j] = -tl
-                c[j] = -t[j]
-                b[j] = s + tl + t[j]
-                d[j] = s * P[i, j]
-            cyclic_thomas(a, b, c, d, x, z, cp, nx)
-            for j in range(nx):
-                P[i, j] = x[j]
-    # ---- y-sweep ----
-    geo = dt * dx / (dy * eta)
-    for j in range(nx):
-        for i in range(ny - 1):  # t[i]: face i -> i+1
-            t[i] = geo * harmonic_mean(perm[i, j], perm[i + 1, j])
-        for i in range(ny):
-            h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
-            s = beta * phi[i, j] * dx * h
-            tu = t[i] if i < ny - 1 else 0.0
-            td = t[i - 1] if i > 0 else 0.0
-            a[i] = -td
-            c[i] = -tu
-            b[i] = s + td + tu
-            d[i] = s * P[i, j]
-        if bc_bottom == BC_DRAINED:
-            b[0] = 1.0
-            c[0] = 0.0
-            d[0] = p_bottom
-        elif bc_bottom == BC_PARTIAL:
-            g = dt * cond_bottom * dx
-            b[0] += g
-            d[0] += g * p_bottom
-        if bc_top == BC_DRAINED:
-            a[ny - 1] = 0.0
-            b[ny - 1] = 1.0
-            d[ny - 1] = p_top
-        elif bc_top == BC_PARTIAL:
-            g = dt * cond_top * dx
-            b[ny - 1] += g
-            d[ny - 1] += g * p_top
-        thomas(a, b, c, d, x, cp, ny)
-        for i in range(ny):
-            P[i, j] = x[i]
+    n = nx * ny
+    scratch = np.empty(4 * n)
+    tx = scratch[0:n]
+    ty = scratch[n : 2 * n]
+    e = scratch[2 * n : 3 * n]
+    z = scratch[3 * n : 4 * n]
+    face_transmissibilities(tx, ty, perm.reshape(n), nx, ny, dt, dx, dy, eta)
+    adi_sweeps(P.reshape(n), phi.reshape(n), tx, ty, e, z, line[0:m], line[m : 2 * m], nx, ny,
+               dx, dy, dt, beta, bc_bottom, p_bottom, cond_bottom, bc_top, p_top,
+               cond_top)  # fmt: skip
 
 
-@njit(cache=True)
-def apply_forcing(P, phi, phi_prev, div, dt, beta, forcing):
-    """Add the forcing increment of Eq. 18 (or Eq. 15) to P [Pa], in place.
-
-    porosity_rate (Eq. 18): ``ΔP = −(1/β)[ln(Φ/(1−Φ)) − ln(Φ_prev/(1−Φ_prev))]``, the exact
-    integral of ``−(1/(βΦ(1−Φ))) dΦ`` — a closed porosity cycle returns P exactly.
-    velocity_divergence (Eq. 15): ``ΔP = −Δt ∇·u_s/(βΦ)``.
-    """
-    ny, nx = P.shape
-    if forcing == FORCING_POROSITY_RATE:
-        inv_beta = 1.0 / beta
-        for i in range(ny):
-            for j in range(nx):
-                p0 = phi_prev[i, j]
-                p1 = phi[i, j]
-                if p1 != p0:  # ln[Φ(1−Φ_prev)/(Φ_prev(1−Φ))]: one log per node
-                    P[i, j] -= np.log(p1 * (1.0 - p0) / (p0 * (1.0 - p1))) * inv_beta
-    else:
-        for i in range(ny):
-            for j in range(nx):
-                P[i, j] -= dt * div[i, j] / (beta * phi[i, j])
+@njit(cache=True, fastmath=FASTMATH)
+def gradient_field(gx, gy, P, solid_free, nx, ny, inv_dx, inv_dy):
+    """Flat (ny·nx) form of `pressure_gradient_field` (``inv_dx``, ``inv_dy`` = 1/dx, 1/dy)."""
+    hx = 0.5 * inv_dx
+    hy = 0.5 * inv_dy
+    for i in range(ny):
+        o = i * nx
+        if i == 0:
+            for k in range(o, o + nx):
+                gy[k] = (P[k + nx] - P[k]) * inv_dy / solid_free[k]
+        elif i == ny - 1:
+            for k in range(o, o + nx):
+                gy[k] = (P[k] - P[k - nx]) * inv_dy / solid_free[k]
+        else:
+            for k in range(o, o + nx):
+                gy[k] = (P[k + nx] - P[k - nx]) * hy / solid_free[k]
+        gx[o] = (P[o + 1] - P[o + nx - 1]) * hx / solid_free[o]
+        for k in range(o + 1, o + nx - 1):
+            gx[k] = (P[k + 1] - P[k - 1]) * hx / solid_free[k]
+        k = o + nx - 1
+        gx[k] = (P[o] - P[k - 1]) * hx / solid_free[k]
 
 
 @njit(cache=True)
@@ -537,65 +737,54 @@ def pressure_gradient_field(gx, gy, P, solid_free, dx, dy):
     i.e. the free grains there feel (P − P_b)·Lx·h outward (h = V_i/A_i).
     """
     ny, nx = P.shape
-    for i in range(ny):
-        for j in range(nx):
-            jp = j + 1 if j < nx - 1 else 0
-            jm = j - 1 if j > 0 else nx - 1
-            if i == 0:
-                dpy = (P[1, j] - P[0, j]) / dy
-            elif i == ny - 1:
-                dpy = (P[ny - 1, j] - P[ny - 2, j]) / dy
-            else:
-                dpy = (P[i + 1, j] - P[i - 1, j]) / (2.0 * dy)
-            inv = 1.0 / solid_free[i, j]
-            gx[i, j] = (P[i, jp] - P[i, jm]) / (2.0 * dx) * inv
-            gy[i, j] = dpy * inv
+    n = nx * ny
+    gradient_field(gx.reshape(n), gy.reshape(n), P.reshape(n), solid_free.reshape(n), nx, ny,
+                   1.0 / dx, 1.0 / dy)  # fmt: skip
 
 
 @njit(cache=True)
 def interpolate_to_grains(out, field, pos, n, Lx, y_bottom, y_top, scale):
     """out[p] = scale[p] · Σ_n s(x_p − x_n) field_n for p < n (Eq. 19 weights) [field·scale]."""
     ny, nx = field.shape
-    dx = Lx / nx
-    dy = (y_top - y_bottom) / (ny - 1)
-    idx = 1.0 / dx
-    idy = 1.0 / dy
+    idx = nx / Lx
+    idy = (ny - 1) / (y_top - y_bottom)
     for p in range(n):
         j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, idx, idy, y_bottom)
-        v = (
-            (1.0 - wx) * (1.0 - wy) * field[i0, j0]
-            + wx * (1.0 - wy) * field[i0, j1]
-            + (1.0 - wx) * wy * field[i1, j0]
-            + wx * wy * field[i1, j1]
-        )
-        out[p] = scale[p] * v
+        lo = field[i0, j0] + wx * (field[i0, j1] - field[i0, j0])
+        up = field[i1, j0] + wx * (field[i1, j1] - field[i1, j0])
+        out[p] = scale[p] * (lo + wy * (up - lo))
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def gather_forces(force_out, gx, gy, pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom):
+    """Flat-grid (ny·nx ``gx``, ``gy``) form of `grain_fluid_force`."""
+    for p in range(n_free):
+        k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], pos[p, 1], nx, ny, inv_dx, inv_dy,
+                                                y_bottom)  # fmt: skip
+        lo = gx[k00] + wx * (gx[k01] - gx[k00])
+        up = gx[k10] + wx * (gx[k11] - gx[k10])
+        fx = lo + wy * (up - lo)
+        lo = gy[k00] + wx * (gy[k01] - gy[k00])
+        up = gy[k10] + wx * (gy[k11] - gy[k10])
+        fy = lo + wy * (up - lo)
+        v = volume[p]
+        force_out[p, 0] = -v * fx
+        force_out[p, 1] = -v * fy
+    for p in range(n_free, force_out.shape[0]):
+        force_out[p, 0] = 0.0
+        force_out[p, 1] = 0.0
 
 
 @njit(cache=True)
 def grain_fluid_force(force_out, gx, gy, pos, volume, n_free, Lx, y_bottom, y_top):
     """Fluid force on each free grain [N], Eq. 8: ``F_i = −V_i ∇P/(1−Φ)`` at the grain.
 
-    ``force_out`` (N, 2) is overwritten; wall grains (p >= n_free) get zero.
+    ``gx``, ``gy``: (ny, nx) ∇P/(1−Φ) [Pa/m]. ``force_out`` (N, 2) is overwritten; wall grains
+    (p >= n_free) get zero.
     """
     ny, nx = gx.shape
-    dx = Lx / nx
-    dy = (y_top - y_bottom) / (ny - 1)
-    idx = 1.0 / dx
-    idy = 1.0 / dy
-    n = force_out.shape[0]
-    for p in range(n_free):
-        j0, j1, i0, i1, wx, wy = node_weights(pos[p, 0], pos[p, 1], nx, ny, idx, idy, y_bottom)
-        w00 = (1.0 - wx) * (1.0 - wy)
-        w01 = wx * (1.0 - wy)
-        w10 = (1.0 - wx) * wy
-        w11 = wx * wy
-        fx = w00 * gx[i0, j0] + w01 * gx[i0, j1] + w10 * gx[i1, j0] + w11 * gx[i1, j1]
-        fy = w00 * gy[i0, j0] + w01 * gy[i0, j1] + w10 * gy[i1, j0] + w11 * gy[i1, j1]
-        force_out[p, 0] = -volume[p] * fx
-        force_out[p, 1] = -volume[p] * fy
-    for p in range(n_free, n):
-        force_out[p, 0] = 0.0
-        force_out[p, 1] = 0.0
+    gather_forces(force_out, gx.reshape(nx * ny), gy.reshape(nx * ny), pos, volume, n_free, nx,
+                  ny, nx / Lx, (ny - 1) / (y_top - y_bottom), y_bottom)  # fmt: skip
 
 
 @njit(cache=True)
@@ -618,6 +807,12 @@ def _node_block(work, k, nx, ny):
 
 
 @njit(inline="always")
+def _flat_block(work, k, nx, ny):
+    o = W_HEADER + k * nx * ny
+    return work[o : o + nx * ny]
+
+
+@njit(inline="always")
 def _line_block(work, nx, ny):
     o = W_HEADER + N_NODE_BLOCKS * nx * ny
     return work[o : o + N_LINE_BLOCKS * max(nx, ny)]
@@ -625,10 +820,9 @@ def _line_block(work, nx, ny):
 
 @njit(cache=True)
 def _refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top):
-    gx = _node_block(work, 0, nx, ny)
-    gy = _node_block(work, 1, nx, ny)
-    solid = _node_block(work, 8, nx, ny)
-    pressure_gradient_field(gx, gy, P, solid, Lx / nx, (y_top - y_bottom) / (ny - 1))
+    gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
+                   P.reshape(nx * ny), _flat_block(work, B_SOLID, nx, ny), nx, ny, nx / Lx,
+                   (ny - 1) / (y_top - y_bottom))  # fmt: skip
 
 
 @njit(cache=True)
@@ -640,8 +834,9 @@ def fluid_init(
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
     compute_porosity(
-        phi, _node_block(work, 8, nx, ny), pos, radius, n_free, n_bottom, Lx, y_bottom, y_top
-    )
+        phi, _node_block(work, B_SOLID, nx, ny), pos, radius, n_free, n_bottom, Lx, y_bottom,
+        y_top,
+    )  # fmt: skip
     phi_prev[:, :] = phi
     work[W_COUNTER] = 0.0
     work[W_ELAPSED] = 0.0
@@ -699,8 +894,12 @@ def fluid_step(
     """
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
+    n = nx * ny
     dx = Lx / nx
     dy = (y_top - y_bottom) / (ny - 1)
+    inv_dx = nx / Lx
+    inv_dy = (ny - 1) / (y_top - y_bottom)
+    Pf = P.reshape(n)
     work[W_COUNTER] += 1.0
     work[W_ELAPSED] += dt
     if work[W_COUNTER] >= iparams[IP_SUBSTEPS]:
@@ -708,62 +907,49 @@ def fluid_step(
         work[W_COUNTER] = 0.0
         work[W_ELAPSED] = 0.0
         work[W_N_SOLVES] += 1.0
-        compute_porosity(
-            phi, _node_block(work, 8, nx, ny), pos, radius, n_free, n_bottom, Lx, y_bottom, y_top
-        )
+        m = max(nx, ny)
+        line = _line_block(work, nx, ny)
+        wall_b = line[0:nx]
+        wall_t = line[m : m + nx]
+        solid = _flat_block(work, B_SOLID, nx, ny)
+        deposit_areas(solid, wall_b, wall_t, pos, radius, n_free, n_bottom, nx, ny, inv_dx,
+                      inv_dy, y_bottom)  # fmt: skip
+        solve = iparams[IP_HOLD] == 0
+        forcing = iparams[IP_FORCING]
+        beta = rparams[RP_BETA]
+        if solve and forcing == FORCING_VELOCITY_DIVERGENCE:
+            vb, vt = solid_velocity(
+                _node_block(work, 4, nx, ny), _node_block(work, 5, nx, ny),
+                _node_block(work, 6, nx, ny), _node_block(work, 7, nx, ny), pos, vel, radius,
+                n_free, n_bottom, Lx, y_bottom, y_top,
+            )  # fmt: skip
+            velocity_divergence(_node_block(work, 3, nx, ny), _node_block(work, 4, nx, ny),
+                                _node_block(work, 6, nx, ny), vb, vt, dx, dy)  # fmt: skip
+        perm = _flat_block(work, B_PERM, nx, ny)
+        acc = update_nodes(
+            phi.reshape(n), phi_prev.reshape(n), solid, Pf, _flat_block(work, 3, nx, ny),
+            _flat_block(work, B_DLOG, nx, ny), perm, wall_b, wall_t, nx, ny, dx, dy, dt_f,
+            solve, forcing, beta, rparams[RP_KC], iparams[IP_USE_FLOOR] != 0,
+            rparams[RP_K_FLOOR], iparams[IP_USE_CAP] != 0, rparams[RP_K_CAP],
+        )  # fmt: skip
         # area-weighted mean dΦ/dt over the interval (diagnostic)
-        acc = 0.0
-        for i in range(ny):
-            wrow = 1.0 if (i > 0 and i < ny - 1) else 0.5
-            for j in range(nx):
-                acc += wrow * (phi[i, j] - phi_prev[i, j])
         work[W_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f
-        if iparams[IP_HOLD] == 0:
-            beta = rparams[RP_BETA]
-            div = _node_block(work, 3, nx, ny)
-            if iparams[IP_FORCING] == FORCING_VELOCITY_DIVERGENCE:
-                ux = _node_block(work, 4, nx, ny)
-                uxd = _node_block(work, 5, nx, ny)
-                uy = _node_block(work, 6, nx, ny)
-                uyd = _node_block(work, 7, nx, ny)
-                vb, vt = solid_velocity(
-                    ux, uxd, uy, uyd, pos, vel, radius, n_free, n_bottom, Lx, y_bottom, y_top
-                )
-                velocity_divergence(div, ux, uy, vb, vt, dx, dy)
-            apply_forcing(P, phi, phi_prev, div, dt_f, beta, iparams[IP_FORCING])
-            perm = _node_block(work, 2, nx, ny)
-            permeability_field(
-                perm,
-                phi,
-                rparams[RP_KC],
-                iparams[IP_USE_FLOOR] != 0,
-                rparams[RP_K_FLOOR],
-                iparams[IP_USE_CAP] != 0,
-                rparams[RP_K_CAP],
-            )
-            implicit_diffusion(
-                P,
-                phi,
-                perm,
-                dt_f,
-                dx,
-                dy,
-                beta,
-                rparams[RP_ETA],
-                iparams[IP_BC_BOTTOM],
-                rparams[RP_PB_BOTTOM],
-                rparams[RP_COND_BOTTOM],
-                iparams[IP_BC_TOP],
-                rparams[RP_PB_TOP],
+        if solve:
+            tx = _flat_block(work, B_TX, nx, ny)
+            ty = _flat_block(work, B_TY, nx, ny)
+            face_transmissibilities(tx, ty, perm, nx, ny, dt_f, dx, dy, rparams[RP_ETA])
+            adi_sweeps(
+                Pf, phi.reshape(n), tx, ty, _flat_block(work, B_ELIM, nx, ny),
+                _flat_block(work, B_CYC, nx, ny), line[2 * m : 3 * m], line[3 * m : 4 * m], nx,
+                ny, dx, dy, dt_f, beta, iparams[IP_BC_BOTTOM], rparams[RP_PB_BOTTOM],
+                rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
                 rparams[RP_COND_TOP],
-                _line_block(work, nx, ny),
-            )
-        phi_prev[:, :] = phi
-        _refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top)
+            )  # fmt: skip
+        gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf,
+                       solid, nx, ny, inv_dx, inv_dy)  # fmt: skip
     if iparams[IP_MODE] == MODE_PRESCRIBED:
         force_out[:, :] = 0.0
         return 0.0, 0.0
-    gx = _node_block(work, 0, nx, ny)
-    gy = _node_block(work, 1, nx, ny)
-    grain_fluid_force(force_out, gx, gy, pos, volume, n_free, Lx, y_bottom, y_top)
+    gather_forces(force_out, _flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
+                  pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom)  # fmt: skip
     return wall_fluid_forces(P, Lx, thickness)
