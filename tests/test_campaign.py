@@ -24,7 +24,14 @@ def _quiet(text: str) -> None:
 def finished(tmp_path_factory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("campaign") / "table1"
     result = campaign.run_campaign(
-        "table1", out, workers=2, duration=DURATION, presets=PRESETS, overrides=TINY, log=_quiet
+        "table1",
+        out,
+        workers=2,
+        duration=DURATION,
+        presets=PRESETS,
+        overrides=TINY,
+        log=_quiet,
+        doc=out.parent / "docs" / "reproduction.md",
     )
     return out, result
 
@@ -43,6 +50,9 @@ def test_reduced_campaign(finished) -> None:
     assert "U14 steady liquefaction" in report and "not evaluated" in report
     assert "figures/campaign_slope.png" in report and "D1/figures/timeseries.png" in report
     assert (out / "figures" / "campaign_undrained.png").exists()
+    doc = (out.parent / "docs" / "reproduction.md").read_text()
+    assert "](../table1/figures/campaign_slope.png)" in doc
+    assert doc.split("## Figures")[0] == report.split("## Figures")[0]
     data = json.loads((out / "campaign.json").read_text())
     assert {c["key"] for c in data["claims"]} == {c[0] for c in campaign.CLAIMS}
     assert all(row["total_wall_s"] > 0 for row in data["table"])

@@ -21,7 +21,7 @@ Fig. 15d/16c-style plot) and the claims table: each claim with the paper's numbe
 whether it holds. A claim whose runs are missing is marked "not evaluated".
 
 CLI: ``poregrain campaign table1 --out DIR [--workers N] [--duration S] [--presets D1,D2]
-[--scheduler ADDRESS] [--set KEY=VALUE]``.
+[--scheduler ADDRESS] [--set KEY=VALUE] [--doc PATH]``.
 """
 
 from __future__ import annotations
@@ -222,6 +222,7 @@ def run_campaign(
     overrides: Sequence[str] = (),
     analyze: bool = True,
     log: Callable[[str], None] | None = None,
+    doc: str | os.PathLike | None = None,
 ) -> dict[str, Any]:
     """Run a campaign's presets into ``out/<preset>/`` and write ``out/report.md``.
 
@@ -236,6 +237,7 @@ def run_campaign(
         overrides: ``--set`` strings applied to every run (e.g. ``"layer.rows=6"``).
         analyze: analyse each run (``analysis.json``) and evaluate the claims.
         log: one-line progress messages (default stderr).
+        doc: also write the report to this markdown file (e.g. ``docs/reproduction.md``).
 
     Returns:
         ``{"name", "out", "runs": {preset: record}, "claims": [...], "report": path}``.
@@ -277,7 +279,7 @@ def run_campaign(
             say(f"campaign {name}: {rec['preset']} done ({state}, {rec['leg_wall_s']:.1f} s)")
     ordered = {p: records[p] for p in names if p in records}
     settings = {"duration": duration, "overrides": list(overrides), "presets": names}
-    report = write_report(root, ordered, name=name, analyze=analyze, settings=settings)
+    report = write_report(root, ordered, name=name, analyze=analyze, settings=settings, doc=doc)
     data = json.loads((root / "campaign.json").read_text())
     data["report"] = str(report)
     return data
@@ -526,6 +528,7 @@ def write_report(
     name: str = "table1",
     analyze: bool = True,
     settings: Mapping[str, Any] | None = None,
+    doc: str | os.PathLike | None = None,
 ) -> Path:
     """Write ``out/report.md``, ``out/campaign.json`` and ``out/figures/campaign_*.png``.
 
@@ -535,6 +538,8 @@ def write_report(
         name: campaign name (title).
         analyze: read each run's ``analysis.json`` and evaluate the claims.
         settings: how the campaign was run (``duration``, ``overrides``), shown at the top.
+        doc: also write the report there (e.g. ``docs/reproduction.md``), links relative to
+            it.
 
     Returns:
         The path of ``report.md``.
@@ -627,19 +632,35 @@ def write_report(
             f"{_f(_num(row['wall_time_s']), '.1f')} | {_f(row['total_wall_s'], '.1f')} "
             f"({row['legs']}) | {_f(_num(row['de']), '.3g')} | {_md(row['error'] or '')} |"
         )
-    lines += ["", "## Figures", ""]
-    for fig in figures:
-        lines += [f"![{fig.stem}]({fig.relative_to(root).as_posix()})", ""]
+    images: list[tuple[str, Path, str | None]] = [(f.stem, f, None) for f in figures]
     for p, r in records.items():
         ts_fig = Path(r["directory"]) / "figures" / "timeseries.png"
         if ts_fig.exists():
-            rel = os.path.relpath(ts_fig, root)
-            lines += [f"### {p}", "", f"![{p} time series]({Path(rel).as_posix()})", ""]
+            images.append((f"{p} time series", ts_fig, p))
     path = root / "report.md"
-    tmp = path.with_suffix(".md.tmp")
+    _write_text(path, lines + _image_lines(images, root))
+    if doc is not None:
+        doc = Path(doc)
+        doc.parent.mkdir(parents=True, exist_ok=True)
+        _write_text(doc, lines + _image_lines(images, doc.parent))
+    return path
+
+
+def _image_lines(images: Sequence[tuple[str, Path, str | None]], base: Path) -> list[str]:
+    """The figures section with links relative to ``base`` (the markdown file's folder)."""
+    lines = ["", "## Figures", ""]
+    for title, image, heading in images:
+        rel = Path(os.path.relpath(Path(image).resolve(), Path(base).resolve())).as_posix()
+        if heading:
+            lines += [f"### {heading}", ""]
+        lines += [f"![{title}]({rel})", ""]
+    return lines
+
+
+def _write_text(path: Path, lines: Sequence[str]) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text("\n".join(lines) + "\n")
     os.replace(tmp, path)
-    return path
 
 
 def _settings_text(settings: Mapping[str, Any] | None) -> str:
@@ -774,6 +795,7 @@ def _campaign_command(args: argparse.Namespace) -> int:
             presets=presets,
             scheduler=args.scheduler,
             overrides=args.set or [],
+            doc=args.doc,
         )
     except (PoregrainError, ValueError) as err:
         print(f"poregrain campaign: error: {str(err).splitlines()[0]}", file=sys.stderr)
@@ -807,4 +829,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="KEY=VALUE",
         help="override for every run, e.g. --set layer.rows=6 (repeatable)",
     )
+    p.add_argument("--doc", help="also write the report there, e.g. docs/reproduction.md")
     p.set_defaults(func=_campaign_command)
