@@ -56,7 +56,8 @@ class EffectiveStressSetup:
         gauge_offset, gauge_width: gauge bands start ``gauge_offset`` d inside each wall
             line and are ``gauge_width`` d wide [diameters].
         tolerance: settled when the gauge and wall distances change by less than this
-            fraction over one chunk and the wall's contact force balances its load to 1e-4, twice in a row.
+            fraction over one chunk and the wall's contact force balances its load to
+            1e-4, twice in a row.
         chunk, max_steps: steps per settling check and the cap [-].
         safety: time step as a fraction of the fastest contact period [-].
         slope_tolerance, alpha_tolerance: pass bounds on |slope_wet/slope_dry − 1| and

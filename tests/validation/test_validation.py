@@ -1,0 +1,41 @@
+"""The ``--quick`` validation tests through the library API (Goren et al. 2011, section 3)."""
+
+from __future__ import annotations
+
+import pytest
+
+from poregrain.validation import effective_stress, fluidization, report, sedimentation
+
+
+def test_eq25_and_u_sed() -> None:
+    """Eq. 25 at a few solid fractions; u_sed = r² ρ g/(20 η)."""
+    assert sedimentation.eq25(0.5) == pytest.approx((2.0 / 3.0) ** 3 / 0.5)
+    assert sedimentation.sedimentation_velocity(5e-4, 1640.0, 1e-2) == pytest.approx(
+        2.5e-7 * 1640.0 * 9.81 / 0.2
+    )
+
+
+def test_loading_pairs_spread() -> None:
+    """P >= 0 and Δσ_n poorly correlated with the effective step."""
+    import numpy as np
+
+    total, pressure = effective_stress.loading_pairs(8, 1.0)
+    assert (pressure >= 0).all()
+    eff = total - pressure
+    assert abs(np.corrcoef(eff, total)[0, 1]) < 0.2
+
+
+@pytest.mark.slow
+def test_effective_stress_quick() -> None:
+    res = effective_stress.EffectiveStressTest(effective_stress.quick_setup()).run()
+    assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
+
+
+def test_fluidization_quick() -> None:
+    res = fluidization.run(fluidization.quick_setup())
+    assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
+
+
+def test_sedimentation_quick() -> None:
+    res = sedimentation.run(sedimentation.quick_setup())
+    assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
