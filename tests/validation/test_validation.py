@@ -25,8 +25,8 @@ def test_loading_pairs_spread() -> None:
     assert abs(np.corrcoef(eff, total)[0, 1]) < 0.2
 
 
-@pytest.mark.slow
 def test_effective_stress_quick() -> None:
+    """About 30 s on one core: six dry and six wet experiments on 12 × 36 grains."""
     res = effective_stress.EffectiveStressTest(effective_stress.quick_setup()).run()
     assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
 
@@ -39,3 +39,12 @@ def test_fluidization_quick() -> None:
 def test_sedimentation_quick() -> None:
     res = sedimentation.run(sedimentation.quick_setup())
     assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
+
+
+def test_validate_subcommand_parses() -> None:
+    """The CLI picks up ``register`` and sets the handler."""
+    from poregrain.cli import build_parser
+
+    args = build_parser().parse_args(["validate", "fluidization", "--quick", "--out", "x"])
+    assert args.quick and args.out == "x" and args.test == "fluidization"
+    assert callable(args.func)
