@@ -849,6 +849,77 @@ def fluid_init(
 
 
 @njit(cache=True)
+def fluid_solve(P, phi, phi_prev, work, iparams, rparams, pos, vel, radius, n_free, n_bottom,
+                Lx, y_bottom, y_top, dt, deposit):  # fmt: skip
+    """The grid part of `fluid_step`: sub-step clock, then (on a solve step) Φ from the
+    deposited areas, forcing, ADI and ∇P/(1−Φ). With ``deposit`` False the solid areas must
+    already be in the work array (the fused coupled step deposits them while it moves the
+    grains, see `poregrain.coupling`)."""
+    nx = iparams[IP_NX]
+    ny = iparams[IP_NY]
+    n = nx * ny
+    dx = Lx / nx
+    dy = (y_top - y_bottom) / (ny - 1)
+    inv_dx = nx / Lx
+    inv_dy = (ny - 1) / (y_top - y_bottom)
+    Pf = P.reshape(n)
+    work[W_COUNTER] += 1.0
+    work[W_ELAPSED] += dt
+    if work[W_COUNTER] >= iparams[IP_SUBSTEPS]:
+        dt_f = work[W_ELAPSED]
+        work[W_COUNTER] = 0.0
+        work[W_ELAPSED] = 0.0
+        work[W_N_SOLVES] += 1.0
+        m = max(nx, ny)
+        line = _line_block(work, nx, ny)
+        wall_b = line[0:nx]
+        wall_t = line[m : m + nx]
+        solid = _flat_block(work, B_SOLID, nx, ny)
+        if deposit:
+            deposit_areas(solid, wall_b, wall_t, pos, radius, n_free, n_bottom, nx, ny, inv_dx,
+                          inv_dy, y_bottom)  # fmt: skip
+        solve = iparams[IP_HOLD] == 0
+        forcing = iparams[IP_FORCING]
+        beta = rparams[RP_BETA]
+        if solve and forcing == FORCING_VELOCITY_DIVERGENCE:
+            vb, vt = solid_velocity(
+                _node_block(work, 4, nx, ny), _node_block(work, 5, nx, ny),
+                _node_block(work, 6, nx, ny), _node_block(work, 7, nx, ny), pos, vel, radius,
+                n_free, n_bottom, Lx, y_bottom, y_top,
+            )  # fmt: skip
+            velocity_divergence(_node_block(work, 3, nx, ny), _node_block(work, 4, nx, ny),
+                                _node_block(work, 6, nx, ny), vb, vt, dx, dy)  # fmt: skip
+        perm = _flat_block(work, B_PERM, nx, ny)
+        acc = update_nodes(
+            phi.reshape(n), phi_prev.reshape(n), solid, Pf, _flat_block(work, 3, nx, ny),
+            _flat_block(work, B_DLOG, nx, ny), perm, wall_b, wall_t, nx, ny, dx, dy, dt_f,
+            solve, forcing, beta, rparams[RP_KC], iparams[IP_USE_FLOOR] != 0,
+            rparams[RP_K_FLOOR], iparams[IP_USE_CAP] != 0, rparams[RP_K_CAP],
+        )  # fmt: skip
+        # area-weighted mean dΦ/dt over the interval (diagnostic)
+        work[W_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f
+        if solve:
+            tx = _flat_block(work, B_TX, nx, ny)
+            ty = _flat_block(work, B_TY, nx, ny)
+            face_transmissibilities(tx, ty, perm, nx, ny, dt_f, dx, dy, rparams[RP_ETA])
+            adi_sweeps(
+                Pf, phi.reshape(n), tx, ty, _flat_block(work, B_ELIM, nx, ny),
+                _flat_block(work, B_CYC, nx, ny), line[2 * m : 3 * m], line[3 * m : 4 * m], nx,
+                ny, dx, dy, dt_f, beta, iparams[IP_BC_BOTTOM], rparams[RP_PB_BOTTOM],
+                rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
+                rparams[RP_COND_TOP],
+            )  # fmt: skip
+        gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf,
+                       solid, nx, ny, inv_dx, inv_dy)  # fmt: skip
+
+
+@njit(inline="always")
+def solves_next(work, iparams):
+    """True when the next `fluid_solve` call will solve (sub-step clock)."""
+    return work[W_COUNTER] + 1.0 >= iparams[IP_SUBSTEPS]
+
+
+@njit(cache=True)
 def fluid_step(
     P,
     phi,
@@ -892,61 +963,12 @@ def fluid_step(
     Returns:
         (f_bottom_y, f_top_y): fluid forces on the bottom and top walls along +y [N].
     """
+    fluid_solve(P, phi, phi_prev, work, iparams, rparams, pos, vel, radius, n_free, n_bottom, Lx,
+                y_bottom, y_top, dt, True)  # fmt: skip
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
-    n = nx * ny
-    dx = Lx / nx
-    dy = (y_top - y_bottom) / (ny - 1)
     inv_dx = nx / Lx
     inv_dy = (ny - 1) / (y_top - y_bottom)
-    Pf = P.reshape(n)
-    work[W_COUNTER] += 1.0
-    work[W_ELAPSED] += dt
-    if work[W_COUNTER] >= iparams[IP_SUBSTEPS]:
-        dt_f = work[W_ELAPSED]
-        work[W_COUNTER] = 0.0
-        work[W_ELAPSED] = 0.0
-        work[W_N_SOLVES] += 1.0
-        m = max(nx, ny)
-        line = _line_block(work, nx, ny)
-        wall_b = line[0:nx]
-        wall_t = line[m : m + nx]
-        solid = _flat_block(work, B_SOLID, nx, ny)
-        deposit_areas(solid, wall_b, wall_t, pos, radius, n_free, n_bottom, nx, ny, inv_dx,
-                      inv_dy, y_bottom)  # fmt: skip
-        solve = iparams[IP_HOLD] == 0
-        forcing = iparams[IP_FORCING]
-        beta = rparams[RP_BETA]
-        if solve and forcing == FORCING_VELOCITY_DIVERGENCE:
-            vb, vt = solid_velocity(
-                _node_block(work, 4, nx, ny), _node_block(work, 5, nx, ny),
-                _node_block(work, 6, nx, ny), _node_block(work, 7, nx, ny), pos, vel, radius,
-                n_free, n_bottom, Lx, y_bottom, y_top,
-            )  # fmt: skip
-            velocity_divergence(_node_block(work, 3, nx, ny), _node_block(work, 4, nx, ny),
-                                _node_block(work, 6, nx, ny), vb, vt, dx, dy)  # fmt: skip
-        perm = _flat_block(work, B_PERM, nx, ny)
-        acc = update_nodes(
-            phi.reshape(n), phi_prev.reshape(n), solid, Pf, _flat_block(work, 3, nx, ny),
-            _flat_block(work, B_DLOG, nx, ny), perm, wall_b, wall_t, nx, ny, dx, dy, dt_f,
-            solve, forcing, beta, rparams[RP_KC], iparams[IP_USE_FLOOR] != 0,
-            rparams[RP_K_FLOOR], iparams[IP_USE_CAP] != 0, rparams[RP_K_CAP],
-        )  # fmt: skip
-        # area-weighted mean dΦ/dt over the interval (diagnostic)
-        work[W_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f
-        if solve:
-            tx = _flat_block(work, B_TX, nx, ny)
-            ty = _flat_block(work, B_TY, nx, ny)
-            face_transmissibilities(tx, ty, perm, nx, ny, dt_f, dx, dy, rparams[RP_ETA])
-            adi_sweeps(
-                Pf, phi.reshape(n), tx, ty, _flat_block(work, B_ELIM, nx, ny),
-                _flat_block(work, B_CYC, nx, ny), line[2 * m : 3 * m], line[3 * m : 4 * m], nx,
-                ny, dx, dy, dt_f, beta, iparams[IP_BC_BOTTOM], rparams[RP_PB_BOTTOM],
-                rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
-                rparams[RP_COND_TOP],
-            )  # fmt: skip
-        gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf,
-                       solid, nx, ny, inv_dx, inv_dy)  # fmt: skip
     if iparams[IP_MODE] == MODE_PRESCRIBED:
         force_out[:, :] = 0.0
         return 0.0, 0.0
