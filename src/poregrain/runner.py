@@ -194,8 +194,16 @@ def run_case(
     show = run["progress"] if progress is None else progress
     if show:
         sim.add(ProgressBar(total_time=run["duration"]))
+    pickup: bool | Path = False
+    if resume:
+        from .write.checkpoint import list_checkpoints
+
+        if (out / "checkpoints").is_dir() and list_checkpoints(out / "checkpoints"):
+            pickup = out / "checkpoints"
+        else:
+            say(f"no checkpoint in {out / 'checkpoints'}: starting the run from the beginning")
     t0 = time.perf_counter()
-    sim.run(pickup=(out / "checkpoints") if resume else False)
+    sim.run(pickup=pickup)
     wall = time.perf_counter() - t0
     ts = read_timeseries(out / "output.h5")
     steady = run["steady_from"] * run["duration"]
