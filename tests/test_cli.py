@@ -15,12 +15,15 @@ def test_bad_key_is_one_line_error(capsys):
     assert 'did you mean "walls.normal_stress"' in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize("override, key", [
-    ("grains.young_modulus=-8e10", "grains.young_modulus"),
-    ("layer.rows=0", "layer.rows"),
-    ("fluid.viscosity=0", "fluid.viscosity"),
-    ("fluid.compressibility=-1e-10", "fluid.compressibility"),
-])
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("grains.young_modulus=-8e10", "grains.young_modulus"),
+        ("layer.rows=0", "layer.rows"),
+        ("fluid.viscosity=0", "fluid.viscosity"),
+        ("fluid.compressibility=-1e-10", "fluid.compressibility"),
+    ],
+)
 def test_bad_values_name_the_field(capsys, override, key):
     assert main(["run", "--set", override]) == 2
     assert key in capsys.readouterr().err
@@ -28,9 +31,23 @@ def test_bad_values_name_the_field(capsys, override, key):
 
 def test_unstable_run_stops_with_diagnosis_and_keeps_output(tmp_path, capsys):
     out = tmp_path / "run"
-    code = main(["run", "--preset", "demo", "--set", "layer.rows=6", "--set", "run.dt=2e-6",
-                 "--set", "run.duration=0.002", "--out", str(out), "--no-progress",
-                 "--no-figures"])
+    code = main(
+        [
+            "run",
+            "--preset",
+            "demo",
+            "--set",
+            "layer.rows=6",
+            "--set",
+            "run.dt=2e-6",
+            "--set",
+            "run.duration=0.002",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--no-figures",
+        ]
+    )
     assert code == 2
     err = capsys.readouterr().err
     assert "step" in err and ("time step" in err or "dt" in err)

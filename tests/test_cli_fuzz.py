@@ -15,16 +15,40 @@ numbers = st.one_of(
     st.floats(min_value=-1e3, max_value=1e7),
     st.integers(min_value=-5, max_value=50),
 )
-values = st.one_of(numbers, st.sampled_from(["true", "drained", "undrained", "partial",
-                                             "loose", "dense", '"x"', "[1, 2]", "", "nan"]))
-keys = st.sampled_from([
-    "walls.normal_stress", "walls.shear_velocity", "walls.wall_mass", "grains.friction",
-    "grains.damping", "grains.poisson_ratio", "grains.damping_mode", "fluid.enabled",
-    "fluid.bottom", "fluid.top", "fluid.viscosity", "fluid.permeability_prefactor",
-    "fluid.grid_spacing", "fluid.substeps", "fluid.forcing", "layer.preparation",
-    "layer.columns", "layer.rows", "run.dt_safety", "gravity.y", "walls.normal_stres",
-    "fluid.top_permeability", "fluid.top_thickness", "nosection.key",
-])
+values = st.one_of(
+    numbers,
+    st.sampled_from(
+        ["true", "drained", "undrained", "partial", "loose", "dense", '"x"', "[1, 2]", "", "nan"]
+    ),
+)
+keys = st.sampled_from(
+    [
+        "walls.normal_stress",
+        "walls.shear_velocity",
+        "walls.wall_mass",
+        "grains.friction",
+        "grains.damping",
+        "grains.poisson_ratio",
+        "grains.damping_mode",
+        "fluid.enabled",
+        "fluid.bottom",
+        "fluid.top",
+        "fluid.viscosity",
+        "fluid.permeability_prefactor",
+        "fluid.grid_spacing",
+        "fluid.substeps",
+        "fluid.forcing",
+        "layer.preparation",
+        "layer.columns",
+        "layer.rows",
+        "run.dt_safety",
+        "gravity.y",
+        "walls.normal_stres",
+        "fluid.top_permeability",
+        "fluid.top_thickness",
+        "nosection.key",
+    ]
+)
 
 
 def _fmt(v) -> str:
@@ -33,15 +57,30 @@ def _fmt(v) -> str:
     return str(v)
 
 
-@settings(max_examples=25, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@settings(
+    max_examples=25,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 @given(st.lists(st.tuples(keys, values), max_size=4))
 def test_random_overrides_never_traceback(tmp_path_factory, capsys, pairs):
     out = tmp_path_factory.mktemp("fuzz")
     os.environ.setdefault("POREGRAIN_CACHE", str(out / "cache"))
-    args = ["run", "--preset", "demo", "--set", "layer.rows=2", "--set", "layer.columns=4",
-            "--set", "run.duration=1e-5", "--out", str(out / "run"), "--no-progress",
-            "--no-figures"]
+    args = [
+        "run",
+        "--preset",
+        "demo",
+        "--set",
+        "layer.rows=2",
+        "--set",
+        "layer.columns=4",
+        "--set",
+        "run.duration=1e-5",
+        "--out",
+        str(out / "run"),
+        "--no-progress",
+        "--no-figures",
+    ]
     for key, value in pairs:
         if key in ("layer.rows", "layer.columns") and isinstance(value, int) and value > 3:
             value = 3  # keep it small

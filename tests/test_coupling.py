@@ -20,8 +20,7 @@ def test_uniform_pressure_effective_stress_at_rest(layer36, pressure):
     state, box, _ = layer36
     sigma = 2.4e6
     fluid = pg.PoreFluid(bottom=pg.Undrained(), top=pg.Undrained())
-    model = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(sigma, 0.0),
-                     fluid=fluid)
+    model = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(sigma, 0.0), fluid=fluid)
     model.fluid.set_uniform_pressure(model, pressure, hold=True)
     dt = model.stable_dt()
     model.advance(20000, dt)  # the skeleton unloads by P and settles
@@ -39,8 +38,9 @@ def test_uniform_pressure_effective_stress_at_rest(layer36, pressure):
 
 def test_drained_layer_at_rest_stays_at_zero_pressure(layer36):
     state, box, _ = layer36
-    model = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.0),
-                     fluid=pg.PoreFluid())
+    model = pg.Model(
+        state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.0), fluid=pg.PoreFluid()
+    )
     model.advance(3000, model.stable_dt())
     d = model.diagnostics()
     # the packing is at rest: |P| stays at round-off of the small residual motion
@@ -49,8 +49,13 @@ def test_drained_layer_at_rest_stays_at_zero_pressure(layer36):
 
 def test_prescribed_mode_gives_no_force_back(layer36):
     state, box, _ = layer36
-    model = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
-                     fluid=pg.PoreFluid(mode="prescribed"))
+    model = pg.Model(
+        state.copy(),
+        box,
+        pg.HertzMindlin(),
+        pg.ShearWalls(2.4e6, 0.76),
+        fluid=pg.PoreFluid(mode="prescribed"),
+    )
     model.advance(2000, model.stable_dt())
     assert np.all(model.ext == 0.0) and model.wall[8] == 0.0
     assert model.diagnostics()["pressure_max"] != 0.0  # the fluid still responds
@@ -61,9 +66,16 @@ def test_short_coupled_shear_runs(tmp_path, walls):
     from poregrain.config import load_config
     from poregrain.runner import run_case
 
-    cfg = load_config(preset="demo", overrides=[
-        "layer.rows=8", "run.duration=0.002", f"fluid.bottom={walls}", f"fluid.top={walls}",
-        "run.progress=false"])
+    cfg = load_config(
+        preset="demo",
+        overrides=[
+            "layer.rows=8",
+            "run.duration=0.002",
+            f"fluid.bottom={walls}",
+            f"fluid.top={walls}",
+            "run.progress=false",
+        ],
+    )
     summary = run_case(cfg, tmp_path / walls, figures=False, log=lambda s: None)
     assert summary["stop_reason"] == "stop_time"
     ts = pg.write.hdf5.read_timeseries(tmp_path / walls)

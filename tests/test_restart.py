@@ -15,9 +15,22 @@ import pytest
 
 from poregrain.write.hdf5 import read_snapshot, read_timeseries
 
-ARGS = ["--preset", "demo", "--set", "layer.rows=8", "--set", "run.duration=0.012",
-        "--set", "run.checkpoint_interval=0.25", "--set", "run.snapshot_interval=0.004",
-        "--set", "run.output_interval=2e-4", "--no-progress", "--no-figures"]
+ARGS = [
+    "--preset",
+    "demo",
+    "--set",
+    "layer.rows=8",
+    "--set",
+    "run.duration=0.012",
+    "--set",
+    "run.checkpoint_interval=0.25",
+    "--set",
+    "run.snapshot_interval=0.004",
+    "--set",
+    "run.output_interval=2e-4",
+    "--no-progress",
+    "--no-figures",
+]
 
 
 def _cmd(*extra: str) -> list[str]:
@@ -34,8 +47,7 @@ def _env(tmp: Path) -> dict:
 def reference(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("reference")
     out = tmp / "run"
-    subprocess.run(_cmd(*ARGS, "--out", str(out)), check=True, env=_env(tmp),
-                   capture_output=True)
+    subprocess.run(_cmd(*ARGS, "--out", str(out)), check=True, env=_env(tmp), capture_output=True)
     return out
 
 
@@ -51,8 +63,12 @@ def _same(a: Path, b: Path) -> None:
 
 def _interrupt(tmp: Path, sig: int) -> Path:
     out = tmp / "run"
-    proc = subprocess.Popen(_cmd(*ARGS, "--out", str(out)), env=_env(tmp),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        _cmd(*ARGS, "--out", str(out)),
+        env=_env(tmp),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
         if list((out / "checkpoints").glob("checkpoint_*.npz")):
@@ -68,8 +84,12 @@ def _interrupt(tmp: Path, sig: int) -> Path:
 
 def test_sigkill_then_resume_is_bit_identical(reference, tmp_path):
     out = _interrupt(tmp_path, signal.SIGKILL)
-    res = subprocess.run(_cmd("--resume", str(out), "--no-progress", "--no-figures"),
-                         env=_env(tmp_path), capture_output=True, text=True)
+    res = subprocess.run(
+        _cmd("--resume", str(out), "--no-progress", "--no-figures"),
+        env=_env(tmp_path),
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stderr
     _same(reference, out)
 
@@ -77,7 +97,11 @@ def test_sigkill_then_resume_is_bit_identical(reference, tmp_path):
 def test_sigterm_writes_checkpoint_and_resume_is_bit_identical(reference, tmp_path):
     out = _interrupt(tmp_path, signal.SIGTERM)
     assert list((out / "checkpoints").glob("checkpoint_*.npz"))
-    res = subprocess.run(_cmd("--resume", str(out), "--no-progress", "--no-figures"),
-                         env=_env(tmp_path), capture_output=True, text=True)
+    res = subprocess.run(
+        _cmd("--resume", str(out), "--no-progress", "--no-figures"),
+        env=_env(tmp_path),
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stderr
     _same(reference, out)
