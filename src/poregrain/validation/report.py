@@ -220,15 +220,32 @@ def markdown(results: dict[str, Any], figures: str = "figures/validation") -> st
     return "\n".join(lines) + "\n"
 
 
-def write_docs(json_path: Path, docs: Path) -> Path:
-    """Copy the figures under ``docs/figures/validation/`` and write ``docs/validation.md``."""
+def write_docs(json_paths: Path | list[Path], docs: Path) -> Path:
+    """Copy the figures under ``docs/figures/validation/`` and write ``docs/validation.md``.
+
+    ``json_paths``: one ``validation.json`` or several (merged in order, later tests win),
+    e.g. full runs of some tests and quick runs of others; each section states its size.
+    """
     import shutil
 
-    results = json.loads(Path(json_path).read_text())
+    paths = [Path(json_paths)] if isinstance(json_paths, str | Path) else list(json_paths)
+    results: dict[str, Any] = {}
+    sources: dict[str, Path] = {}
+    for jp in paths:
+        for name, r in json.loads(Path(jp).read_text()).items():
+            results[name] = r
+            sources[name] = Path(jp).parent
+    results = {n: results[n] for n in TESTS if n in results}
     dest = docs / "figures" / "validation"
     dest.mkdir(parents=True, exist_ok=True)
-    for r in results.values():
-        shutil.copyfile(Path(json_path).parent / r["figure_file"], dest / r["figure_file"])
+    for name, r in results.items():
+        shutil.copyfile(sources[name] / r["figure_file"], dest / r["figure_file"])
     path = docs / "validation.md"
     path.write_text(markdown(results))
     return path
+
+
+if __name__ == "__main__":  # python -m poregrain.validation.report DOCS JSON [JSON ...]
+    import sys
+
+    print(write_docs([Path(p) for p in sys.argv[2:]], Path(sys.argv[1])))

@@ -48,13 +48,13 @@ def uniform_suspension(
             f"solid_fraction = {solid_fraction}: too dense for a non-overlapping lattice "
             f"(nearest neighbours {gap / d + 1.2:.3f} d apart, need > 1.2 d)"
         )
-    y0 = 1.2 * d
-    nrow = int((top - 1.2 * d - y0) / b) + 1
+    jit = 0.45 * gap
+    y0 = 1.2 * d + jit  # clear of the wall half grains (radius <= 0.6 d) after the jitter
+    nrow = int((top - 1.2 * d - jit - y0) / b) + 1
     k = np.arange(ncol * nrow)
     row = k // ncol
     x = ((k % ncol) + 0.5 * (row % 2) + 0.25) * a
     y = y0 + row * b
-    jit = 0.45 * gap
     x = np.mod(x + rng.uniform(-jit, jit, k.size), length)
     y = y + rng.uniform(-jit, jit, k.size)
     n_free = k.size
