@@ -157,9 +157,10 @@ def markdown(results: dict[str, Any], figures: str = "figures/validation") -> st
         "|---|---|---|---|---|",
     ]
     for name, r in results.items():
+        head = verdict(r).split("; ", 1)[1].rstrip(")").replace("|", "/")
         lines.append(
             f"| {name} | {PAPER_FIGURES[name]} | {'quick' if r['quick'] else 'full'} | "
-            f"{'PASS' if r['passed'] else 'FAIL'} | {verdict(r).split('; ', 1)[1]} |"
+            f"{'PASS' if r['passed'] else 'FAIL'} | {head} |"
         )
     for name, r in results.items():
         lines += ["", f"## {name} ({PAPER_FIGURES[name]})", "", f"Theory: {r['theory']}.", ""]
