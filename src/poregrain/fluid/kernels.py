@@ -307,7 +307,7 @@ def compute_porosity(phi, solid_free, pos, radius, n_free, n_bottom, Lx, y_botto
     )
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def solid_velocity(
     ux_num, ux_den, uy_num, uy_den, pos, vel, radius, n_free, n_bottom, Lx, y_bottom, y_top
 ):
@@ -395,7 +395,7 @@ def solid_velocity(
     return v_bottom, v_top
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def velocity_divergence(div, ux, uy, v_bottom, v_top, dx, dy):
     """∇·u_s [1/s] on the porosity nodes from the staggered velocities (Eq. 15's forcing).
 
