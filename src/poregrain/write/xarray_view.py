@@ -116,7 +116,7 @@ def open_fields(directory: str | os.PathLike) -> Any:
     import xarray as xr
 
     h5py = _h5py()
-    with h5py.File(find_output(directory), "r") as f:
+    with h5py.File(find_output(directory), "r", locking=False) as f:
         snaps = f.get("snapshots")
         names = sorted(snaps) if snaps is not None else []
         groups = [snaps[n] for n in names]
