@@ -575,11 +575,25 @@ class HDF5Writer:
 
 
 # ---------------------------------------------------------------------- readers
+
+
+def open_for_reading(path):
+    """Open ``output.h5`` read-only without HDF5 file locking, so a file a running
+    simulation is writing can be inspected; falls back to the default locking when this
+    process already has the file open (HDF5 refuses mixed locking flags in one process)."""
+    import h5py
+
+    try:
+        return h5py.File(path, "r", locking=False)
+    except (OSError, TypeError):
+        return h5py.File(path, "r")
+
+
 def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
     """Root attributes of an output file: ``config`` (dict), ``poregrain_version``,
     ``seed`` (int or None), ``dt`` [s] (or None), ``units`` (dict), ``box_length`` [m]."""
     h5py = _h5py()
-    with h5py.File(find_output(path), "r", locking=False) as f:
+    with open_for_reading(find_output(path)) as f:
         attrs = dict(f.attrs)
     meta: dict[str, Any] = {}
     for key, value in attrs.items():
@@ -612,7 +626,7 @@ def read_timeseries(path: str | os.PathLike, with_attrs: bool = False) -> dict[s
     h5py = _h5py()
     arrays: dict[str, np.ndarray] = {}
     attrs: dict[str, dict[str, str]] = {}
-    with h5py.File(find_output(path), "r", locking=False) as f:
+    with open_for_reading(find_output(path)) as f:
         ts = f.get("timeseries")
         names = list(ts) if ts is not None else []
         order = [n for n in ("time", "iteration") if n in names]
@@ -630,7 +644,7 @@ def _str(value: Any) -> Any:
 def snapshot_indices(path: str | os.PathLike) -> list[int]:
     """Indices of the stored snapshots, in order."""
     h5py = _h5py()
-    with h5py.File(find_output(path), "r", locking=False) as f:
+    with open_for_reading(find_output(path)) as f:
         return sorted(int(name) for name in f.get("snapshots", {}))
 
 
@@ -649,7 +663,7 @@ def read_snapshot(path: str | os.PathLike, index: int = -1) -> dict[str, Any]:
         IndexError: if there is no such snapshot.
     """
     h5py = _h5py()
-    with h5py.File(find_output(path), "r", locking=False) as f:
+    with open_for_reading(find_output(path)) as f:
         snaps = f.get("snapshots")
         names = sorted(snaps) if snaps is not None else []
         if not names:

@@ -24,6 +24,7 @@ from poregrain.write.hdf5 import (
     UNITS,
     _h5py,
     find_output,
+    open_for_reading,
     read_metadata,
     read_timeseries,
 )
@@ -116,7 +117,7 @@ def open_fields(directory: str | os.PathLike) -> Any:
     import xarray as xr
 
     h5py = _h5py()
-    with h5py.File(find_output(directory), "r", locking=False) as f:
+    with open_for_reading(find_output(directory)) as f:
         snaps = f.get("snapshots")
         names = sorted(snaps) if snaps is not None else []
         groups = [snaps[n] for n in names]
