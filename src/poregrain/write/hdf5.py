@@ -592,7 +592,7 @@ def open_for_reading(path):
 def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
     """Root attributes of an output file: ``config`` (dict), ``poregrain_version``,
     ``seed`` (int or None), ``dt`` [s] (or None), ``units`` (dict), ``box_length`` [m]."""
-    h5py = _h5py()
+    _h5py()
     with open_for_reading(find_output(path)) as f:
         attrs = dict(f.attrs)
     meta: dict[str, Any] = {}
@@ -623,7 +623,7 @@ def read_timeseries(path: str | os.PathLike, with_attrs: bool = False) -> dict[s
         ``{name: np.ndarray}`` with ``time`` [s] and ``iteration`` first; with
         ``with_attrs`` a tuple ``(arrays, attrs)``.
     """
-    h5py = _h5py()
+    _h5py()
     arrays: dict[str, np.ndarray] = {}
     attrs: dict[str, dict[str, str]] = {}
     with open_for_reading(find_output(path)) as f:
@@ -643,7 +643,7 @@ def _str(value: Any) -> Any:
 
 def snapshot_indices(path: str | os.PathLike) -> list[int]:
     """Indices of the stored snapshots, in order."""
-    h5py = _h5py()
+    _h5py()
     with open_for_reading(find_output(path)) as f:
         return sorted(int(name) for name in f.get("snapshots", {}))
 
@@ -662,7 +662,7 @@ def read_snapshot(path: str | os.PathLike, index: int = -1) -> dict[str, Any]:
     Raises:
         IndexError: if there is no such snapshot.
     """
-    h5py = _h5py()
+    _h5py()
     with open_for_reading(find_output(path)) as f:
         snaps = f.get("snapshots")
         names = sorted(snaps) if snaps is not None else []

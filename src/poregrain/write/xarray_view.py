@@ -116,7 +116,7 @@ def open_fields(directory: str | os.PathLike) -> Any:
     """
     import xarray as xr
 
-    h5py = _h5py()
+    _h5py()
     with open_for_reading(find_output(directory)) as f:
         snaps = f.get("snapshots")
         names = sorted(snaps) if snaps is not None else []
