@@ -231,11 +231,16 @@ def quick_setup() -> SedimentationSetup:
 
 
 def full_setup() -> SedimentationSetup:
-    """The full size: 24 columns × 60 d, solid fractions 0.3–0.6, longer averaging."""
+    """The full size: 24 columns × 60 d, solid fractions 0.3–0.6, longer averaging.
+
+    The averaging window is 0.15 s (60 samples): with 0.05 s (20 samples) single
+    fractions scattered by up to ±15 % between runs (0.35: −15.1 % with 0.05 s, +7.1 % with
+    0.15 s), i.e. the shorter window does not resolve the mean settling speed.
+    """
     return SedimentationSetup(
         columns=24,
         height=60.0,
         solid_fractions=(0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6),
-        window=0.05,
-        samples=20,
+        window=0.15,
+        samples=60,
     )
