@@ -470,7 +470,11 @@ def _valid_value(section: str, key: str) -> st.SearchStrategy[Any]:
     if f.type is bool:
         return st.booleans()
     if f.type is str:
-        return st.sampled_from(f.choices) if f.choices else st.text(max_size=20)
+        # valid text: no NUL and no unpaired surrogates (TOML cannot hold them)
+        text = st.text(
+            st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=20
+        )
+        return st.sampled_from(f.choices) if f.choices else text
     if f.type is int:
         return st.integers(min_value=int(f.minimum or 0), max_value=2**63 - 1)
     lo = -1e300 if f.minimum is None else f.minimum

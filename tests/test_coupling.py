@@ -58,7 +58,8 @@ def test_prescribed_mode_gives_no_force_back(layer36):
     )
     model.advance(2000, model.stable_dt())
     assert np.all(model.ext == 0.0) and model.wall[8] == 0.0
-    assert model.diagnostics()["pressure_max"] != 0.0  # the fluid still responds
+    d = model.diagnostics()
+    assert max(abs(d["pressure_max"]), abs(d["pressure_min"])) > 0.0  # the fluid responds
 
 
 @pytest.mark.parametrize("walls", ["drained", "undrained"])

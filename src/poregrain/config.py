@@ -347,8 +347,8 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
             Field(
                 "forcing",
                 str,
-                "porosity_rate",
-                "source term of Eq. 15",
+                "velocity_divergence",
+                "source term: ∇·u_s (Eq. 15, conserves fluid mass) or ∂Φ/∂t/(1−Φ) (Eq. 18)",
                 choices=("porosity_rate", "velocity_divergence"),
             ),
             Field(

@@ -176,12 +176,15 @@ def test_prescribed_mode_writes_zero_forces():
 
 
 def test_substeps_use_the_whole_interval():
-    """Undrained compaction: solving every 4th step gives the same P as every step."""
+    """Undrained compaction, porosity-rate forcing: solving every 4th step gives the same P
+    as every step (the Φ difference spans the whole interval)."""
     lat = make_lattice()
     H0, rate, dt, n = lat["y_top"], -0.2, 1e-6, 100
     res = []
     for sub in (1, 4):
-        f = field_for(lat, bottom=Undrained(), top=Undrained(), substeps=sub)
+        f = field_for(
+            lat, bottom=Undrained(), top=Undrained(), substeps=sub, forcing="porosity_rate"
+        )
         run_motion(f, lat, motion_of(lat, lambda t: H0 + rate * t, lambda t: rate), dt, n)
         res.append(f.pressure.copy())
     assert np.abs(res[1] - res[0]).max() < 1e-9 * np.abs(res[0]).max()

@@ -53,8 +53,10 @@ class PoreFluid:
         top: boundary condition on the top wall row, default ``Drained()``.
         permeability_floor: lower clip on k [m²], ``None`` = off.
         permeability_cap: upper clip on k [m²], ``None`` = off.
-        forcing: ``"porosity_rate"`` (Eq. 18 form, default) or ``"velocity_divergence"``
-            (Eq. 15 form).
+        forcing: ``"velocity_divergence"`` (Eq. 15 form, default: conserves fluid mass) or
+            ``"porosity_rate"`` (Eq. 18 form; drops the advection of porosity, Eq. 17, so it
+            creates or destroys fluid where grains rearrange or move through the grid —
+            measured: a loose undrained layer that dilates yet pressurizes).
         mode: ``"coupled"`` (two-way, default) or ``"prescribed"`` (infinitely stiff
             grains: the fluid responds to the grain motion, no force back; Goren et al. 2010).
         substeps: solve the fluid every ``substeps`` grain steps [-], default 1.
@@ -76,7 +78,7 @@ class PoreFluid:
     top: BoundaryCondition = field(default_factory=Drained)
     permeability_floor: float | None = None
     permeability_cap: float | None = None
-    forcing: str = "porosity_rate"
+    forcing: str = "velocity_divergence"
     mode: str = "coupled"
     substeps: int = 1
 
