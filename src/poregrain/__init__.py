@@ -17,6 +17,13 @@ Example (a small dry shear; the names are the ones the CLI builds)::
 
 __version__ = "0.1.0"
 
+import os as _os  # noqa: E402
+
+# The multi-threaded kernels run two short parallel regions per step; OpenMP threads that
+# spin between them instead of sleeping are measured 10-15 % faster (set it to PASSIVE to
+# give the cores back between regions). Only effective if numba is not imported yet.
+_os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
+
 from .fluid.boundary_conditions import Drained, PartiallyDrained, Undrained  # noqa: E402
 from .fluid.pore_fluid import PoreFluid  # noqa: E402
 from .grains.hertz_mindlin import HertzMindlin  # noqa: E402

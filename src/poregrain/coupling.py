@@ -137,9 +137,8 @@ def advance_coupled_parallel(
     fip,
     frp,
     thickness,
-    pair_buf,
-    start,
-    entries,
+    acc,
+    bounds,
     d2buf,
 ):
     """Run up to ``n_steps`` coupled steps (multi-threaded grain kernels)."""
@@ -147,14 +146,14 @@ def advance_coupled_parallel(
     n_bottom = ip[2]
     length = rp[4]
     for s in range(n_steps):
-        st, bad = engine.pair_forces_parallel(
-            pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, pair_buf
+        st, bad = engine.pair_forces_blocks(
+            pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, acc, bounds
         )
         if st != OK:
             info[0] = st
             info[1] = bad
             return s
-        st, bad = engine.gather_integrate_parallel(
+        st, bad = engine.sum_integrate_parallel(
             pos,
             vel,
             omega,
@@ -169,9 +168,7 @@ def advance_coupled_parallel(
             wall,
             dt,
             d2buf,
-            pair_buf,
-            start,
-            entries,
+            acc,
         )
         fb, ft = fk.fluid_step(
             P,
@@ -260,7 +257,7 @@ class CoupledFluid:
         )
         if model.parallel:
             k = advance_coupled_parallel(
-                n_steps, dt, *common, model.pair_buf, p.start, p.entries, model.d2buf
+                n_steps, dt, *common, model.block_acc, model.block_bounds, model.d2buf
             )
         else:
             k = advance_coupled(n_steps, dt, *common)

@@ -113,6 +113,10 @@ class Model:
         self.ext = np.zeros((n, 2))
         self.disp = np.zeros((n, 2))
         self.d2buf = np.zeros(n)
+        import numba
+
+        self.block_acc = np.zeros((max(1, numba.get_num_threads()), n, 3))
+        self.block_bounds = np.zeros(self.block_acc.shape[0] + 1, dtype=np.int64)
         self.info = np.zeros(2, dtype=np.int64)
         self.wall = np.zeros(10)
         self.wall[0] = box.y_bottom
@@ -168,7 +172,6 @@ class Model:
         self.ip = np.array(
             [c.damping_code, s.n_free, s.n_bottom, s.n_top, self.walls.top_code], dtype=np.int64
         )
-        self.pair_buf = np.zeros((self.pairs.capacity, 4))
         if self.pairs.m:
             self._pair_constants()
 
@@ -207,8 +210,9 @@ class Model:
             c.damping_code,
             p.pconst,
         )
-        if self.pair_buf.shape[0] < p.capacity:
-            self.pair_buf = np.zeros((p.capacity, 4))
+        # parallel kernels: one force accumulator per thread block, pairs split evenly
+        nblocks = self.block_acc.shape[0]
+        self.block_bounds = np.linspace(0, p.m, nblocks + 1).astype(np.int64)
 
     # ------------------------------------------------------------------ stepping
     def step(self, dt: float) -> None:
@@ -231,35 +235,8 @@ class Model:
             todo = n_steps - done
             if self.fluid is not None:
                 k = self.fluid.advance(self, todo, dt)
-            elif self.parallel:
-                k = engine.advance_dry_parallel(
-                    todo,
-                    dt,
-                    s.position,
-                    s.velocity,
-                    s.omega,
-                    s.inv_mass,
-                    s.inv_inertia,
-                    p.pair_i,
-                    p.pair_j,
-                    p.spring,
-                    p.pconst,
-                    p.m,
-                    self.disp,
-                    self.force,
-                    self.torque,
-                    self.ext,
-                    self.rp,
-                    self.ip,
-                    self.wall,
-                    self.info,
-                    self.pair_buf,
-                    p.start,
-                    p.entries,
-                    self.d2buf,
-                )
             else:
-                k = engine.advance_dry(
+                args = (
                     todo,
                     dt,
                     s.position,
@@ -281,6 +258,12 @@ class Model:
                     self.wall,
                     self.info,
                 )
+                if self.parallel:
+                    k = engine.advance_dry_blocks(
+                        *args, self.block_acc, self.block_bounds, self.d2buf
+                    )
+                else:
+                    k = engine.advance_dry(*args)
             done += k
             self.steps += k
             status = int(self.info[0])

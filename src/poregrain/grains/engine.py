@@ -116,84 +116,6 @@ def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, d
     return status, bad
 
 
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def pair_forces_parallel(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, pair_buf):
-    """Parallel pass over pairs: force on the first grain (fx, fy) and the two torques of
-    each pair into ``pair_buf``; updates the springs. Returns (status, pair)."""
-    mode = ip[0]
-    length = rp[4]
-    half = 0.5 * length
-    mu = rp[3]
-    limit = rp[11]
-    flags = 0
-    for p in prange(m):
-        i = pair_i[p]
-        j = pair_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        if dx > half:
-            dx -= length
-        elif dx < -half:
-            dx += length
-        dy = pos[j, 1] - pos[i, 1]
-        rs = pconst[p, 0]
-        r2 = dx * dx + dy * dy
-        if r2 >= rs * rs:
-            spring[p] = 0.0
-            pair_buf[p, 0] = 0.0
-            pair_buf[p, 1] = 0.0
-            pair_buf[p, 2] = 0.0
-            pair_buf[p, 3] = 0.0
-            continue
-        ri = pconst[p, 4]
-        rj = pconst[p, 5]
-        fx, fy, ft, sp, overlap = hertz_mindlin(
-            dx,
-            dy,
-            r2,
-            vel[i, 0] - vel[j, 0],
-            vel[i, 1] - vel[j, 1],
-            omega[i] * ri + omega[j] * rj,
-            spring[p],
-            rs,
-            pconst[p, 1],
-            pconst[p, 2],
-            pconst[p, 3],
-            mu,
-            mode,
-            dt,
-        )
-        spring[p] = sp
-        pair_buf[p, 0] = fx
-        pair_buf[p, 1] = fy
-        pair_buf[p, 2] = ri * ft
-        pair_buf[p, 3] = rj * ft
-        if not overlap <= limit * min(ri, rj):
-            flags += 1
-    if flags > 0:
-        return OVERLAP, -1
-    return OK, -1
-
-
-@njit(inline="always")
-def _gather(g, pair_buf, start, entries):
-    """Sum the pair forces and torques on grain g in a fixed order (deterministic)."""
-    fx = 0.0
-    fy = 0.0
-    tq = 0.0
-    for e in range(start[g], start[g + 1]):
-        code = entries[e]
-        p = code >> 1
-        if code & 1:
-            fx -= pair_buf[p, 0]
-            fy -= pair_buf[p, 1]
-            tq += pair_buf[p, 3]
-        else:
-            fx += pair_buf[p, 0]
-            fy += pair_buf[p, 1]
-            tq += pair_buf[p, 2]
-    return fx, fy, tq
-
-
 @njit(inline="always")
 def _wall_sums(force, torque, n_free, n_bottom, n, wall):
     """Sum the contact forces on each wall into ``wall[4:8]`` and zero them."""
@@ -340,64 +262,6 @@ def integrate(pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, 
     return OK, -1
 
 
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def gather_integrate_parallel(
-    pos,
-    vel,
-    omega,
-    inv_mass,
-    inv_inertia,
-    force,
-    torque,
-    ext,
-    disp,
-    rp,
-    ip,
-    wall,
-    dt,
-    d2buf,
-    pair_buf,
-    start,
-    entries,
-):
-    """Multi-threaded gather of the pair forces and :func:`integrate` in one pass."""
-    n = pos.shape[0]
-    n_free = ip[1]
-    n_bottom = ip[2]
-    length = rp[4]
-    lo = rp[13]
-    hi = wall[1] + rp[14]
-    nbad = 0
-    for g in prange(n):
-        fx, fy, tq = _gather(g, pair_buf, start, entries)
-        if g >= n_free:
-            force[g, 0] = fx
-            force[g, 1] = fy
-            continue
-        force[g, 0] = fx
-        force[g, 1] = fy
-        torque[g] = tq
-        d2buf[g] = _integrate_body(
-            g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
-        )
-        y = pos[g, 1]
-        if not (y > lo and y < hi):
-            nbad += 1
-    _wall_sums(force, torque, n_free, n_bottom, n, wall)
-    d2max = 0.0
-    for g in range(n_free):
-        if d2buf[g] > d2max:
-            d2max = d2buf[g]
-    d2w = _move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length)
-    if nbad > 0:
-        return _bounds_scan(pos, n_free, lo, max(hi, wall[1] + rp[14]))
-    if d2w > d2max:
-        d2max = d2w
-    if d2max > rp[12]:
-        return REBUILD, -1
-    return OK, -1
-
-
 @njit(cache=True)
 def advance_dry(
     n_steps,
@@ -443,8 +307,118 @@ def advance_dry(
     return n_steps
 
 
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def pair_forces_blocks(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, acc, bounds):
+    """Parallel pass over pairs in ``nb = acc.shape[0]`` contiguous blocks, block b adding
+    its forces and torques into its own accumulator ``acc[b]`` (n, 3) — no shared writes, a
+    fixed order per block (deterministic for a given thread count). Returns (status, pair)."""
+    mode = ip[0]
+    length = rp[4]
+    half = 0.5 * length
+    mu = rp[3]
+    limit = rp[11]
+    nb = acc.shape[0]
+    flags = 0
+    for b in prange(nb):
+        out = acc[b]
+        for p in range(bounds[b], bounds[b + 1]):
+            i = pair_i[p]
+            j = pair_j[p]
+            dx = pos[j, 0] - pos[i, 0]
+            if dx > half:
+                dx -= length
+            elif dx < -half:
+                dx += length
+            dy = pos[j, 1] - pos[i, 1]
+            rs = pconst[p, 0]
+            r2 = dx * dx + dy * dy
+            if r2 >= rs * rs:
+                spring[p] = 0.0
+                continue
+            ri = pconst[p, 4]
+            rj = pconst[p, 5]
+            fx, fy, ft, sp, overlap = hertz_mindlin(
+                dx,
+                dy,
+                r2,
+                vel[i, 0] - vel[j, 0],
+                vel[i, 1] - vel[j, 1],
+                omega[i] * ri + omega[j] * rj,
+                spring[p],
+                rs,
+                pconst[p, 1],
+                pconst[p, 2],
+                pconst[p, 3],
+                mu,
+                mode,
+                dt,
+            )
+            spring[p] = sp
+            if not overlap <= limit * min(ri, rj):
+                flags += 1
+            out[i, 0] += fx
+            out[i, 1] += fy
+            out[j, 0] -= fx
+            out[j, 1] -= fy
+            out[i, 2] += ri * ft
+            out[j, 2] += rj * ft
+    if flags > 0:
+        return OVERLAP, -1
+    return OK, -1
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def sum_integrate_parallel(
+    pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip, wall, dt, d2buf, acc
+):
+    """Sum the block accumulators per grain (zeroing them) and integrate, in one pass."""
+    n = pos.shape[0]
+    n_free = ip[1]
+    n_bottom = ip[2]
+    length = rp[4]
+    lo = rp[13]
+    hi = wall[1] + rp[14]
+    nb = acc.shape[0]
+    nbad = 0
+    for g in prange(n):
+        fx = 0.0
+        fy = 0.0
+        tq = 0.0
+        for b in range(nb):
+            fx += acc[b, g, 0]
+            fy += acc[b, g, 1]
+            tq += acc[b, g, 2]
+            acc[b, g, 0] = 0.0
+            acc[b, g, 1] = 0.0
+            acc[b, g, 2] = 0.0
+        force[g, 0] = fx
+        force[g, 1] = fy
+        if g >= n_free:
+            continue
+        torque[g] = tq
+        d2buf[g] = _integrate_body(
+            g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
+        )
+        y = pos[g, 1]
+        if not (y > lo and y < hi):
+            nbad += 1
+    _wall_sums(force, torque, n_free, n_bottom, n, wall)
+    d2max = 0.0
+    for g in range(n_free):
+        if d2buf[g] > d2max:
+            d2max = d2buf[g]
+    d2w = _move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length)
+    if nbad > 0:
+        return _bounds_scan(pos, n_free, lo, max(hi, wall[1] + rp[14]))
+    if d2w > d2max:
+        d2max = d2w
+    if d2max > rp[12]:
+        return REBUILD, -1
+    return OK, -1
+
+
 @njit(cache=True, parallel=True)
-def advance_dry_parallel(
+def advance_dry_blocks(
     n_steps,
     dt,
     pos,
@@ -465,21 +439,20 @@ def advance_dry_parallel(
     ip,
     wall,
     info,
-    pair_buf,
-    start,
-    entries,
+    acc,
+    bounds,
     d2buf,
 ):
-    """Multi-threaded :func:`advance_dry` (two parallel regions per step)."""
+    """Multi-threaded dry steps with per-block force accumulators."""
     for s in range(n_steps):
-        st, bad = pair_forces_parallel(
-            pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, pair_buf
+        st, bad = pair_forces_blocks(
+            pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, acc, bounds
         )
         if st != OK:
             info[0] = st
             info[1] = bad
             return s
-        st, bad = gather_integrate_parallel(
+        st, bad = sum_integrate_parallel(
             pos,
             vel,
             omega,
@@ -494,9 +467,7 @@ def advance_dry_parallel(
             wall,
             dt,
             d2buf,
-            pair_buf,
-            start,
-            entries,
+            acc,
         )
         if st != OK:
             info[0] = st
