@@ -43,7 +43,10 @@ from numba import njit, uint64
 
 #: LLVM fast-math flags of the hot loops: reassociation, contraction to FMA, reciprocals,
 #: approximate functions and no signed zeros — but NaN/inf semantics kept (no nnan, ninf).
-FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+# No fast-math: with reassociation/contraction the results depended on whether a kernel was
+# compiled fresh or loaded from the cache (measured: a different demo run), which breaks
+# determinism across processes.
+FASTMATH = False
 
 # --- iparams layout ------------------------------------------------------------------------
 IP_NX = 0

@@ -36,7 +36,10 @@ from .hertz_mindlin import hertz_mindlin, pair_coefficients
 OK, REBUILD, NAN, ESCAPE, OVERLAP = 0, 1, 2, 3, 4
 
 
-FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}  # no "nnan"/"ninf": NaN checks stay
+# No fast-math: with reassociation/contraction the results depended on whether a kernel was
+# compiled fresh or loaded from the cache (measured: a different demo run), which breaks
+# determinism across processes.
+FASTMATH = False
 
 
 @njit(cache=True)
