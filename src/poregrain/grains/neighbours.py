@@ -120,27 +120,6 @@ def sort_and_carry(pair_i, pair_j, m, n, old_keys, old_spring, m_old, new_keys, 
             new_spring[p] = 0.0
 
 
-@njit(cache=True)
-def build_adjacency(pair_i, pair_j, m, n, start, entries):
-    """CSR list of the pairs touching each grain: ``entries[start[g]:start[g+1]]`` holds
-    ``2·p`` for pairs where g is the first grain and ``2·p + 1`` where it is the second."""
-    for g in range(n + 1):
-        start[g] = 0
-    for p in range(m):
-        start[pair_i[p] + 1] += 1
-        start[pair_j[p] + 1] += 1
-    for g in range(n):
-        start[g + 1] += start[g]
-    fill = start[:n].copy()
-    for p in range(m):
-        a = pair_i[p]
-        b = pair_j[p]
-        entries[fill[a]] = 2 * p
-        fill[a] += 1
-        entries[fill[b]] = 2 * p + 1
-        fill[b] += 1
-
-
 class PairList:
     """Verlet pair list with per-contact tangential springs Δs [m] and overflow handling.
 
@@ -166,8 +145,6 @@ class PairList:
         self.keys = np.zeros(cap, dtype=np.int64)
         self.spring = np.zeros(cap, dtype=np.float64)
         self.pconst = np.zeros((cap, 6), dtype=np.float64)
-        self.start = np.zeros(self.n + 1, dtype=np.int64)
-        self.entries = np.zeros(2 * cap, dtype=np.int64)
 
     def rebuild(self, pos: np.ndarray, radius: np.ndarray, n_free: int, length: float) -> None:
         """Rebuild from positions, carrying Δs of surviving pairs."""
@@ -190,7 +167,6 @@ class PairList:
             self.spring,
         )
         self.m = m
-        build_adjacency(self.pair_i, self.pair_j, m, self.n, self.start, self.entries)
         self.builds += 1
 
     def get_state(self) -> dict:
@@ -210,7 +186,6 @@ class PairList:
         self.spring[:m] = state["pair_spring"]
         self.keys[:m] = self.pair_i[:m] * self.n + self.pair_j[:m]
         self.m = m
-        build_adjacency(self.pair_i, self.pair_j, m, self.n, self.start, self.entries)
 
 
 def verlet_skin(mean_radius: float, fraction: float = 0.1) -> float:
