@@ -116,7 +116,13 @@ class Model:
         import numba
 
         self.block_acc = np.zeros((max(1, numba.get_num_threads()), n, 3))
-        self.block_bounds = np.zeros(self.block_acc.shape[0] + 1, dtype=np.int64)
+        nblocks = self.block_acc.shape[0]
+        self.block_bounds = np.zeros(nblocks + 1, dtype=np.int64)
+        # one-region team kernel (grains/team.py): free-grain ranges, barrier words, slots
+        self.team_bounds = np.zeros(nblocks + 1, dtype=np.int64)
+        self.team_sync = np.zeros(8 * (nblocks + 1), dtype=np.int64)
+        self.team_slots = np.zeros((nblocks, 8))
+        self.use_team = nblocks > 1
         self.info = np.zeros(2, dtype=np.int64)
         self.wall = np.zeros(10)
         self.wall[0] = box.y_bottom
@@ -213,6 +219,12 @@ class Model:
         # parallel kernels: one force accumulator per thread block, pairs split evenly
         nblocks = self.block_acc.shape[0]
         self.block_bounds = np.linspace(0, p.m, nblocks + 1).astype(np.int64)
+        # integrate in block b the free grains that pair block b starts from (grains are
+        # sorted by height, pairs by i): its positions stay in that thread's cache
+        n_free = self.state.n_free
+        starts = p.pair_i[self.block_bounds[1:-1]] if p.m else np.zeros(nblocks - 1, np.int64)
+        tb = np.concatenate(([0], np.minimum(starts, n_free), [n_free]))
+        self.team_bounds = np.maximum.accumulate(tb).astype(np.int64)
 
     # ------------------------------------------------------------------ stepping
     def step(self, dt: float) -> None:
@@ -258,7 +270,19 @@ class Model:
                     self.wall,
                     self.info,
                 )
-                if self.parallel:
+                if self.parallel and self.use_team:
+                    k = engine.advance_dry_team(
+                        *args,
+                        self.block_acc,
+                        self.block_bounds,
+                        self.team_bounds,
+                        self.team_sync,
+                        self.team_slots,
+                    )
+                    if self.info[0] == engine.TEAM_FAIL:
+                        self._team_failed()
+                        continue
+                elif self.parallel:
                     k = engine.advance_dry_blocks(
                         *args, self.block_acc, self.block_bounds, self.d2buf
                     )
@@ -274,6 +298,20 @@ class Model:
                 raise self._diagnose(status, int(self.info[1]), dt)
         self.box.y_top = float(self.wall[1])
         return done
+
+    def _team_failed(self) -> None:
+        """The team kernel's blocks did not run concurrently (fewer threads than blocks):
+        use the two-region kernels from now on (same results, slower)."""
+        import warnings
+
+        self.use_team = False
+        warnings.warn(
+            f"poregrain: the {self.block_acc.shape[0]} thread blocks of the one-region "
+            "kernel did not run concurrently (numba has fewer threads?); using the "
+            "two-region parallel kernels instead",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
     def _diagnose(self, status: int, index: int, dt: float) -> InstabilityError:
         tstep = time_step(self.contact, self.state, self.box, self.walls.normal_stress, 1.0)

@@ -95,3 +95,46 @@ def test_bad_parameters_name_the_field():
         ShearWalls(normal_stress=-1.0)
     with pytest.raises(ValueError, match="layer.rows"):
         prepare_layer(24, 0, use_cache=False)
+
+
+needs_threads = pytest.mark.skipif(
+    __import__("numba").get_num_threads() < 2, reason="the team kernel needs 2 threads"
+)
+
+
+def _sheared(packed, use_team, steps=3000, threads=None):
+    import numba
+
+    state, box, _ = packed
+    model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.76), parallel=True)
+    model.use_team = use_team
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads or before)
+    try:
+        model.advance(steps, model.stable_dt())
+    finally:
+        numba.set_num_threads(before)
+    return model
+
+
+@needs_threads
+def test_one_region_team_kernel_reproduces_two_region_kernel(packed):
+    """Same blocks, same summation order: the spin-barrier kernel must give the same bits,
+    across neighbour-list rebuilds."""
+    team, blocks = _sheared(packed, True), _sheared(packed, False)
+    assert team.use_team and team.pairs.builds > 2
+    assert team.pairs.builds == blocks.pairs.builds
+    a, b = team.get_state(), blocks.get_state()
+    for key in ("position", "velocity", "omega", "wall", "pair_spring"):
+        assert np.array_equal(a[key], b[key]), key
+
+
+@needs_threads
+def test_team_kernel_falls_back_when_blocks_cannot_run_concurrently(packed):
+    """With fewer threads than blocks the handshake fails; no step is lost or repeated."""
+    reference = _sheared(packed, False, steps=300)
+    with pytest.warns(RuntimeWarning, match="did not run concurrently"):
+        model = _sheared(packed, True, steps=300, threads=1)
+    assert not model.use_team
+    assert model.steps == 300
+    assert np.array_equal(model.state.position, reference.state.position)

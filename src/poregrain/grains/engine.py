@@ -31,6 +31,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from . import team
 from .hertz_mindlin import hertz_mindlin, pair_coefficients
 
 OK, REBUILD, NAN, ESCAPE, OVERLAP = 0, 1, 2, 3, 4
@@ -310,61 +311,83 @@ def advance_dry(
     return n_steps
 
 
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def pair_forces_blocks(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, acc, bounds):
-    """Parallel pass over pairs in ``nb = acc.shape[0]`` contiguous blocks, block b adding
-    its forces and torques into its own accumulator ``acc[b]`` (n, 3) — no shared writes, a
-    fixed order per block (deterministic for a given thread count). Returns (status, pair)."""
+@njit(inline="always")
+def _block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, out):
+    """Forces and torques of pairs ``lo:hi`` added into ``out`` (n, 3); updates their springs.
+    Returns how many of them overlap beyond the limit."""
     mode = ip[0]
     length = rp[4]
     half = 0.5 * length
     mu = rp[3]
     limit = rp[11]
+    flags = 0
+    for p in range(lo, hi):
+        i = pair_i[p]
+        j = pair_j[p]
+        dx = pos[j, 0] - pos[i, 0]
+        if dx > half:
+            dx -= length
+        elif dx < -half:
+            dx += length
+        dy = pos[j, 1] - pos[i, 1]
+        rs = pconst[p, 0]
+        r2 = dx * dx + dy * dy
+        if r2 >= rs * rs:
+            spring[p] = 0.0
+            continue
+        ri = pconst[p, 4]
+        rj = pconst[p, 5]
+        fx, fy, ft, sp, overlap = hertz_mindlin(
+            dx,
+            dy,
+            r2,
+            vel[i, 0] - vel[j, 0],
+            vel[i, 1] - vel[j, 1],
+            omega[i] * ri + omega[j] * rj,
+            spring[p],
+            rs,
+            pconst[p, 1],
+            pconst[p, 2],
+            pconst[p, 3],
+            mu,
+            mode,
+            dt,
+        )
+        spring[p] = sp
+        if not overlap <= limit * min(ri, rj):
+            flags += 1
+        out[i, 0] += fx
+        out[i, 1] += fy
+        out[j, 0] -= fx
+        out[j, 1] -= fy
+        out[i, 2] += ri * ft
+        out[j, 2] += rj * ft
+    return flags
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def pair_forces_blocks(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, acc, bounds):
+    """Parallel pass over pairs in ``nb = acc.shape[0]`` contiguous blocks, block b adding
+    its forces and torques into its own accumulator ``acc[b]`` (n, 3) — no shared writes, a
+    fixed order per block (deterministic for a given thread count). Returns (status, pair)."""
     nb = acc.shape[0]
     flags = 0
     for b in prange(nb):
-        out = acc[b]
-        for p in range(bounds[b], bounds[b + 1]):
-            i = pair_i[p]
-            j = pair_j[p]
-            dx = pos[j, 0] - pos[i, 0]
-            if dx > half:
-                dx -= length
-            elif dx < -half:
-                dx += length
-            dy = pos[j, 1] - pos[i, 1]
-            rs = pconst[p, 0]
-            r2 = dx * dx + dy * dy
-            if r2 >= rs * rs:
-                spring[p] = 0.0
-                continue
-            ri = pconst[p, 4]
-            rj = pconst[p, 5]
-            fx, fy, ft, sp, overlap = hertz_mindlin(
-                dx,
-                dy,
-                r2,
-                vel[i, 0] - vel[j, 0],
-                vel[i, 1] - vel[j, 1],
-                omega[i] * ri + omega[j] * rj,
-                spring[p],
-                rs,
-                pconst[p, 1],
-                pconst[p, 2],
-                pconst[p, 3],
-                mu,
-                mode,
-                dt,
-            )
-            spring[p] = sp
-            if not overlap <= limit * min(ri, rj):
-                flags += 1
-            out[i, 0] += fx
-            out[i, 1] += fy
-            out[j, 0] -= fx
-            out[j, 1] -= fy
-            out[i, 2] += ri * ft
-            out[j, 2] += rj * ft
+        flags += _block_forces(
+            bounds[b],
+            bounds[b + 1],
+            pos,
+            vel,
+            omega,
+            pair_i,
+            pair_j,
+            spring,
+            pconst,
+            rp,
+            ip,
+            dt,
+            acc[b],
+        )
     if flags > 0:
         return OVERLAP, -1
     return OK, -1
@@ -515,3 +538,229 @@ def pair_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip):
         fn_out[p] = fn
         ft_out[p] = ft
     return fn_out, ft_out
+
+
+TEAM_FAIL = 5
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _team_worker(
+    b,
+    n_steps,
+    dt,
+    pos,
+    vel,
+    omega,
+    inv_mass,
+    inv_inertia,
+    pair_i,
+    pair_j,
+    spring,
+    pconst,
+    disp,
+    force,
+    torque,
+    ext,
+    rp,
+    ip,
+    wall,
+    acc,
+    bounds,
+    gbounds,
+    sync,
+    slots,
+    result,
+):
+    """Block b of :func:`advance_dry_team`. Per step: (A) forces of pair block b into acc[b];
+    barrier; (B) sum the accumulators of free grains ``gbounds[b]:gbounds[b+1]`` and integrate
+    them, block 0 also the walls; barrier; every block takes the same stop decision from the
+    per-block ``slots`` (0 overlaps, 1 max |disp|², 2 grains out of bounds)."""
+    nb = acc.shape[0]
+    n = pos.shape[0]
+    n_free = ip[1]
+    n_bottom = ip[2]
+    length = rp[4]
+    out = acc[b]
+    if not team.team_join(sync, b, nb):
+        if b == 0:
+            result[0] = 0
+            result[1] = TEAM_FAIL
+            result[2] = -1
+        return
+    generation = 0
+    done = n_steps
+    status = OK
+    where = -1
+    for s in range(n_steps):
+        y_top = wall[1]
+        for g in range(n_free, n):
+            out[g, 0] = 0.0
+            out[g, 1] = 0.0
+            out[g, 2] = 0.0
+        slots[b, 0] = _block_forces(
+            bounds[b],
+            bounds[b + 1],
+            pos,
+            vel,
+            omega,
+            pair_i,
+            pair_j,
+            spring,
+            pconst,
+            rp,
+            ip,
+            dt,
+            out,
+        )
+        generation += 1
+        if not team.barrier(sync, b, nb, generation):
+            status = TEAM_FAIL
+            done = s
+            break
+        overlaps = 0.0
+        for u in range(nb):
+            overlaps += slots[u, 0]
+        if overlaps > 0.0:
+            status = OVERLAP
+            done = s
+            break
+        lo = rp[13]
+        hi = y_top + rp[14]
+        d2max = 0.0
+        nbad = 0
+        for g in range(gbounds[b], gbounds[b + 1]):
+            fx = 0.0
+            fy = 0.0
+            tq = 0.0
+            for u in range(nb):
+                fx += acc[u, g, 0]
+                fy += acc[u, g, 1]
+                tq += acc[u, g, 2]
+                acc[u, g, 0] = 0.0
+                acc[u, g, 1] = 0.0
+                acc[u, g, 2] = 0.0
+            force[g, 0] = fx
+            force[g, 1] = fy
+            torque[g] = tq
+            d2 = _integrate_body(
+                g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
+            )
+            if d2 > d2max:
+                d2max = d2
+            y = pos[g, 1]
+            if not (y > lo and y < hi):
+                nbad += 1
+        if b == 0:
+            for g in range(n_free, n):
+                fx = 0.0
+                fy = 0.0
+                for u in range(nb):
+                    fx += acc[u, g, 0]
+                    fy += acc[u, g, 1]
+                force[g, 0] = fx
+                force[g, 1] = fy
+            _wall_sums(force, torque, n_free, n_bottom, n, wall)
+            d2w = _move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length)
+            if d2w > d2max:
+                d2max = d2w
+        slots[b, 1] = d2max
+        slots[b, 2] = nbad
+        generation += 1
+        if not team.barrier(sync, b, nb, generation):
+            status = TEAM_FAIL
+            done = s + 1
+            break
+        bad_grains = 0.0
+        d2all = 0.0
+        for u in range(nb):
+            bad_grains += slots[u, 2]
+            if slots[u, 1] > d2all:
+                d2all = slots[u, 1]
+        if bad_grains > 0.0:
+            if b == 0:
+                status, where = _bounds_scan(pos, n_free, lo, max(hi, wall[1] + rp[14]))
+            else:
+                status = ESCAPE
+            done = s + 1
+            break
+        if d2all > rp[12]:
+            status = REBUILD
+            done = s + 1
+            break
+    if b == 0:
+        result[0] = done
+        result[1] = status
+        result[2] = where
+
+
+@njit(cache=True, parallel=True)
+def advance_dry_team(
+    n_steps,
+    dt,
+    pos,
+    vel,
+    omega,
+    inv_mass,
+    inv_inertia,
+    pair_i,
+    pair_j,
+    spring,
+    pconst,
+    m,
+    disp,
+    force,
+    torque,
+    ext,
+    rp,
+    ip,
+    wall,
+    info,
+    acc,
+    bounds,
+    gbounds,
+    sync,
+    slots,
+):
+    """Multi-threaded dry steps in one parallel region (a team of ``acc.shape[0]`` blocks
+    separated by spin barriers, :mod:`poregrain.grains.team`); the same arithmetic and
+    summation order as :func:`advance_dry_blocks`, so the two give identical trajectories.
+    Returns the steps done; ``info`` as :func:`advance_dry`, with ``TEAM_FAIL`` (and no step
+    done) when the blocks could not run concurrently — the caller then uses
+    :func:`advance_dry_blocks`."""
+    nb = acc.shape[0]
+    # (``result`` lives in ``sync``: an array allocated here and written inside the prange
+    # body through a call loses its writes — measured with numba 0.68)
+    for k in range(sync.shape[0]):
+        sync[k] = 0
+    result = sync[8 * nb + 1 : 8 * nb + 4]
+    for b in prange(nb):
+        _team_worker(
+            b,
+            n_steps,
+            dt,
+            pos,
+            vel,
+            omega,
+            inv_mass,
+            inv_inertia,
+            pair_i,
+            pair_j,
+            spring,
+            pconst,
+            disp,
+            force,
+            torque,
+            ext,
+            rp,
+            ip,
+            wall,
+            acc,
+            bounds,
+            gbounds,
+            sync,
+            slots,
+            result,
+        )
+    info[0] = result[1]
+    info[1] = result[2]
+    return result[0]
