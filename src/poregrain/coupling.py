@@ -31,6 +31,7 @@ def advance_coupled(
     pos,
     vel,
     omega,
+    ref,
     radius,
     volume,
     inv_mass,
@@ -84,6 +85,7 @@ def advance_coupled(
             frp,
             pos,
             vel,
+            ref,
             radius,
             volume,
             n_free,
@@ -113,6 +115,7 @@ def advance_coupled_parallel(
     pos,
     vel,
     omega,
+    ref,
     radius,
     volume,
     inv_mass,
@@ -179,6 +182,7 @@ def advance_coupled_parallel(
             frp,
             pos,
             vel,
+            ref,
             radius,
             volume,
             n_free,
@@ -220,7 +224,7 @@ class CoupledFluid:
         self.field.initialize(
             s.position, s.radius, s.n_free, s.n_bottom, model.wall[0], model.wall[1]
         )
-        model.ext[:] = 0.0
+        self._refresh_forces(model)  # held until the first solve (sub-steps)
 
     def advance(self, model, n_steps: int, dt: float) -> int:
         s = model.state
@@ -230,6 +234,7 @@ class CoupledFluid:
             s.position,
             s.velocity,
             s.omega,
+            f.reference,
             s.radius,
             s.volume,
             s.inv_mass,
@@ -282,6 +287,8 @@ class CoupledFluid:
         model.ext[:] = 0.0
         model.wall[8] = 0.0
         model.wall[9] = 0.0
+        f.work[fk.W_FORCE_BOTTOM] = 0.0
+        f.work[fk.W_FORCE_TOP] = 0.0
         if f.iparams[fk.IP_MODE] == fk.MODE_COUPLED:
             gx = fk._node_block(f.work, 0, f.nx, f.ny)
             gy = fk._node_block(f.work, 1, f.nx, f.ny)
@@ -289,6 +296,8 @@ class CoupledFluid:
             fb, ft = fk.wall_fluid_forces(f.pressure, f.Lx, model.box.thickness)
             model.wall[8] = ft
             model.wall[9] = fb
+            f.work[fk.W_FORCE_BOTTOM] = fb
+            f.work[fk.W_FORCE_TOP] = ft
 
     # ------------------------------------------------------------ measurements
     def diagnostics(self) -> dict[str, float]:

@@ -210,9 +210,11 @@ def test_restart_is_bit_identical():
 
     advance(0, 10)
     state = f.get_state()
+    held = force.copy()  # between solves the caller's force array holds the fluid force
     a = advance(10, 20)
     pa = f.pressure.copy()
     f.set_state(state)
+    force[:] = held
     b = advance(10, 20)
     assert np.array_equal(pa, f.pressure)
     assert all(x[0] == y[0] and x[1] == y[1] and np.array_equal(x[2], y[2]) for x, y in zip(a, b))
@@ -230,7 +232,7 @@ def test_fluid_step_callable_from_compiled_loop_and_packing():
                     n_bottom, Lx, yb, yt, h, dt, force):  # fmt: skip
         fb = 0.0
         for _ in range(n):
-            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos, vel, radius, volume,
+            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos, vel, pos, radius, volume,
                                   n_free, n_bottom, Lx, yb, yt, h, dt, force)  # fmt: skip
         return fb
 

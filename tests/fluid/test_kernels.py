@@ -89,6 +89,73 @@ def test_uniform_compaction_velocity_divergence_is_exact():
     assert np.abs(div / (rate / H) - 1.0).max() < 1e-10
 
 
+def _random_layer(seed=4, mx=24, my=20):
+    """Jittered lattice with random velocities; some grains within dy/2 of each wall."""
+    lat = make_lattice(mx=mx, my=my)
+    rng = np.random.default_rng(seed)
+    pos = lat["pos"].copy()
+    nf = lat["n_free"]
+    pos[:nf] += rng.uniform(-0.45e-3, 0.45e-3, (nf, 2))
+    pos[:nf, 0] %= lat["Lx"]
+    pos[:nf, 1] = np.clip(pos[:nf, 1], 1e-5, lat["y_top"] - 1e-5)
+    vel = rng.normal(0.0, 0.3, pos.shape)
+    vel[nf:, 1] = 0.0
+    vel[nf + lat["n_bottom"] :, 1] = -0.2  # the top wall compacts
+    vel[nf:, 0] = np.where(np.arange(len(pos) - nf) < lat["n_bottom"], 0.0, 0.76)
+    return lat, pos, vel
+
+
+@pytest.mark.parametrize("mean", [False, True])
+def test_fused_grain_pass_equals_separate_passes(mean):
+    """`deposit_grains` + `staggered_divergence` (one grain pass, padded rows folded as
+    mirror images) give the areas of `deposit_areas` and the ∇·u_s of `solid_velocity` +
+    `velocity_divergence`; with ``mean`` the velocities come from the displacement since
+    ``ref`` (here ref = pos − v Δt, so the same velocities up to rounding)."""
+    lat, pos, vel = _random_layer()
+    nx, ny = 12, 11
+    H = lat["y_top"]
+    n, nf, nb, Lx = nx * ny, lat["n_free"], lat["n_bottom"], lat["Lx"]
+    idx, idy = nx / Lx, (ny - 1) / H
+    As, wb, wt = np.zeros(n), np.zeros(nx), np.zeros(nx)
+    K.deposit_areas(As, wb, wt, pos, lat["radius"], nf, nb, nx, ny, idx, idy, 0.0)
+    ux, uxd, uy, uyd, div = (np.zeros((ny, nx)) for _ in range(5))
+    vb, vt = K.solid_velocity(ux, uxd, uy, uyd, pos, vel, lat["radius"], nf, nb, Lx, 0.0, H)
+    K.velocity_divergence(div, ux, uy, vb, vt, Lx / nx, H / (ny - 1))
+    dtf = 1e-6
+    ref = pos - vel * dtf
+    ref[:, 0] %= Lx
+    solid, wb2, wt2 = np.zeros(n), np.zeros(nx), np.zeros(nx)
+    uxa, uya, div2 = np.zeros(2 * n), np.zeros(2 * (ny + 1) * nx), np.zeros(n)
+    vb2, vt2 = K.deposit_grains(solid, wb2, wt2, uxa, uya, pos, vel, ref, lat["radius"], nf,
+                                nb, nx, ny, idx, idy, 0.0, True, mean, 1.0 / dtf, Lx)  # fmt: skip
+    K.staggered_divergence(div2, uxa, uya, vb2, vt2, nx, ny, Lx / nx, H / (ny - 1))
+    tol = 1e-9 if mean else 1e-12  # (pos − ref)/Δt loses digits to the subtraction
+    assert np.allclose(solid, As, rtol=1e-13, atol=0)
+    assert np.allclose(wb2, wb, rtol=1e-13) and np.allclose(wt2, wt, rtol=1e-13)
+    assert vb2 == pytest.approx(vb, abs=tol) and vt2 == pytest.approx(vt, rel=tol)
+    scale = np.abs(div).max()
+    assert np.abs(div2.reshape(ny, nx) - div).max() < tol * scale
+    assert np.abs(uxa[0::2].reshape(ny, nx) - ux).max() < tol * 0.3
+    if mean:
+        assert np.array_equal(ref, pos)  # the next interval starts here
+
+
+def test_fused_grain_pass_uniform_compaction_is_exact():
+    lat = make_lattice(mx=24, my=20)
+    H = lat["y_top"] * 0.99
+    rate = -0.5
+    pos, vel = compacted(lat, H, rate)
+    nx, ny = 12, 11
+    n = nx * ny
+    solid, wb, wt, div = np.zeros(n), np.zeros(nx), np.zeros(nx), np.zeros(n)
+    uxa, uya = np.zeros(2 * n), np.zeros(2 * (ny + 1) * nx)
+    vb, vt = K.deposit_grains(solid, wb, wt, uxa, uya, pos, vel, pos, lat["radius"],
+                              lat["n_free"], lat["n_bottom"], nx, ny, nx / lat["Lx"],
+                              (ny - 1) / H, 0.0, True, False, 1.0, lat["Lx"])  # fmt: skip
+    K.staggered_divergence(div, uxa, uya, vb, vt, nx, ny, lat["Lx"] / nx, H / (ny - 1))
+    assert np.abs(div / (rate / H) - 1.0).max() < 1e-10
+
+
 # ---------------------------------------------------------------------------- pressure solve
 @pytest.mark.parametrize("r, ny, T", [(1e-2, 21, 0.2), (1.0, 41, 0.2), (1e4, 2001, 0.2)])
 def test_terzaghi_consolidation(r, ny, T):

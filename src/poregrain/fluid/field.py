@@ -107,6 +107,9 @@ class FluidField:
         self.porosity = np.ones(shape)
         self.porosity_prev = np.ones(shape)
         self.work = np.zeros(K.work_size(self.nx, self.ny))
+        #: grain positions at the last solve (N, 2) [m]: with sub-steps, u_s is the mean
+        #: velocity since then (set by `initialize`)
+        self.reference = np.zeros((0, 2))
         self._force = None
 
     # ---------------------------------------------------------------- geometry
@@ -144,7 +147,9 @@ class FluidField:
         )
 
     def initialize(self, position, radius, n_free, n_bottom, y_bottom=None, y_top=None):
-        """Compute Φ from the grains and set Φ_prev = Φ (calls `kernels.fluid_init`)."""
+        """Compute Φ from the grains and set Φ_prev = Φ (calls `kernels.fluid_init`); the
+        grain positions become the reference of the first sub-step interval."""
+        self.reference = np.array(position, dtype=np.float64, order="C", copy=True)
         if y_bottom is not None:
             self.y_bottom = float(y_bottom)
         if y_top is not None:
@@ -207,6 +212,7 @@ class FluidField:
             self.rparams,
             position,
             velocity,
+            self._reference_for(position),
             radius,
             volume,
             int(n_free),
@@ -219,6 +225,11 @@ class FluidField:
             force_out,
         )
         return force_out, fb, ft
+
+    def _reference_for(self, position) -> np.ndarray:
+        if self.reference.shape != np.shape(position):
+            self.reference = np.array(position, dtype=np.float64, order="C", copy=True)
+        return self.reference
 
     # ---------------------------------------------------------------- imposed pressure
     def set_uniform_pressure(self, pressure: float, hold: bool = True):
@@ -265,6 +276,7 @@ class FluidField:
             "porosity": self.porosity.copy(),
             "porosity_prev": self.porosity_prev.copy(),
             "work": self.work.copy(),
+            "reference": self.reference.copy(),
             "iparams": self.iparams.copy(),
             "y_bottom": self.y_bottom,
             "y_top": self.y_top,
@@ -283,6 +295,8 @@ class FluidField:
             if src.shape != arr.shape:
                 raise ValueError(f"FluidField.set_state: {name} shape {src.shape} != {arr.shape}")
             arr[...] = src
+        if "reference" in state:  # (absent in states written before sub-stepping used it)
+            self.reference = np.array(state["reference"], dtype=np.float64, order="C")
         self.y_bottom = float(state["y_bottom"])
         self.y_top = float(state["y_top"])
 

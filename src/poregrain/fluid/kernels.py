@@ -26,14 +26,15 @@ below. ``work`` (float64, `work_size` long) holds the sub-step clock, the cached
 
 Speed
 -----
-`fluid_step` makes two passes over the grains (the solid-area deposit at the new positions and
-the force gather of the new ∇P/(1−Φ) at the same positions: the force must see the pressure
-solved at those positions, so the two cannot share one pass) and a handful of passes over the
-nodes, each written so that it vectorises: one fused pass for Φ, the forcing, k(Φ) and
-Φ_prev, one for the face transmissibilities, the two ADI sweeps solved for all lines at once
-(the elimination runs across the lines, so its chain of divisions is not serial) and one for
-the gradient. The hot loops use ``fastmath`` with the flags `FASTMATH` (no ``nnan``/``ninf``:
-NaN and inf propagate as without it).
+A solve makes two passes over the grains: `deposit_grains` (solid areas and the staggered
+solid-velocity sums in one pass; the separate `deposit_areas` / `solid_velocity` are the
+straightforward forms it is tested against) and the force gather of the new ∇P/(1−Φ) at the
+same positions (the force must see the pressure solved at those positions, so the two
+cannot share one pass); then a handful of passes over the nodes, each written so that it
+vectorises: one fused pass for Φ, the forcing, k(Φ) and Φ_prev, one for the face
+transmissibilities, the two ADI sweeps solved for all lines at once (the elimination runs
+across the lines, so its chain of divisions is not serial) and one for the gradient. No
+fast-math (see `FASTMATH`).
 """
 
 from __future__ import annotations
@@ -41,8 +42,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-#: LLVM fast-math flags of the hot loops: reassociation, contraction to FMA, reciprocals,
-#: approximate functions and no signed zeros — but NaN/inf semantics kept (no nnan, ninf).
 # No fast-math: with reassociation/contraction the results depended on whether a kernel was
 # compiled fresh or loaded from the cache (measured: a different demo run), which breaks
 # determinism across processes.
@@ -87,6 +86,8 @@ W_COUNTER = 0  # grain steps since the last fluid solve
 W_ELAPSED = 1  # time since the last fluid solve [s]
 W_MEAN_DPHIDT = 2  # area-weighted mean dΦ/dt over the last solve interval [1/s]
 W_N_SOLVES = 3  # number of fluid solves so far
+W_FORCE_BOTTOM = 4  # fluid force on the bottom wall along +y at the last solve [N] (held)
+W_FORCE_TOP = 5  # fluid force on the top wall along +y at the last solve [N] (held)
 W_HEADER = 8
 #: Node blocks: 0 gx, 1 gy (the cached ∇P/(1−Φ), state), 2 perm, 3 div / x-face
 #: transmissibilities, 4 ux_num / y-face transmissibilities, 5 ux_den / elimination factors,
@@ -109,7 +110,15 @@ LOG1P_SERIES_MAX = 1e-3
 @njit(cache=True)
 def work_size(nx, ny):
     """Length of the float64 ``work`` array for an (ny, nx) grid."""
-    return W_HEADER + N_NODE_BLOCKS * nx * ny + N_LINE_BLOCKS * max(nx, ny)
+    return W_HEADER + N_NODE_BLOCKS * nx * ny + N_LINE_BLOCKS * max(nx, ny) + velocity_size(nx, ny)
+
+
+@njit(inline="always")
+def velocity_size(nx, ny):
+    """Length of the staggered solid-velocity accumulators at the end of ``work``: u_x
+    (num, den) interleaved per node, then u_y (num, den) on ny + 1 padded rows (see
+    `deposit_grains`)."""
+    return 2 * nx * ny + 2 * (ny + 1) * nx
 
 
 # =============================================================================================
@@ -314,7 +323,8 @@ def compute_porosity(phi, solid_free, pos, radius, n_free, n_bottom, Lx, y_botto
 def solid_velocity(
     ux_num, ux_den, uy_num, uy_den, pos, vel, radius, n_free, n_bottom, Lx, y_bottom, y_top
 ):
-    """Area-weighted solid velocity (Eq. 22) on the staggered grid [m/s].
+    """Area-weighted solid velocity (Eq. 22) on the staggered grid [m/s] (reference form;
+    the fluid step uses the fused `deposit_grains` + `staggered_divergence`).
 
     ``u_x`` lives on (y_i, x_{j+1/2}) -> ``ux_num[i, j]``; ``u_y`` on (y_{i+1/2}, x_j) ->
     ``uy_num[i, j]`` for i = 0..ny-2, so that ∇·u_s falls on the porosity nodes. On exit
@@ -396,6 +406,185 @@ def solid_velocity(
             if i < ny - 1:
                 uy_num[i, j] = uy_num[i, j] / uy_den[i, j] if uy_den[i, j] > 0.0 else 0.0
     return v_bottom, v_top
+
+
+@njit(inline="always")
+def _x_stencil(fx, nx):
+    """Periodic linear stencil at fractional column ``fx``: (j0, j1, w1)."""
+    fl = np.floor(fx)
+    w = fx - fl
+    j0 = int(fl)
+    j0 = j0 - nx if j0 >= nx else j0
+    j0 = j0 + nx if j0 < 0 else j0
+    j0 = j0 if (j0 >= 0 and j0 < nx) else 0  # NaN (or beyond one period)
+    j1 = j0 + 1 if j0 < nx - 1 else 0
+    return j0, j1, w
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free, n_bottom, nx,
+                   ny, inv_dx, inv_dy, y_bottom, velocity, mean, inv_dtf, length):  # fmt: skip
+    """One pass over the grains: solid areas (Eq. 21) and, with ``velocity``, the
+    area-weighted solid velocity sums of Eq. 22 on the staggered grid.
+
+    Writes (overwriting) ``solid`` (ny·nx, free-grain area on the nodes), ``wall_b``,
+    ``wall_t`` (nx, wall half-grain areas on the wall rows, x weights only) — exactly as
+    `deposit_areas` — and, if ``velocity``, ``ux`` (2·ny·nx: Σ s A u_x and Σ s A per node
+    (i, j+1/2), interleaved) and ``uy`` (2·(ny+1)·nx: the same for u_y at (i+1/2, j), padded
+    row r = i + 1 for i = −1 … ny−1). The padded rows −1 and ny−1 collect the weight that
+    falls beyond the wall lines; `staggered_divergence` turns them into the odd mirror images
+    of `solid_velocity` (velocity 2 v_wall − v), so the result is that of `solid_velocity`.
+
+    The grain velocity is ``vel`` or, with ``mean``, the mean velocity since the last solve,
+    ``(pos − ref)·inv_dtf`` (x by the nearest periodic image), after which ``ref = pos``: with
+    the fluid sub-stepped, ∇·u_s then measures the whole interval's displacement.
+
+    Returns the mean velocities of the bottom and top wall (0 without wall grains) [m/s].
+    """
+    n = pos.shape[0]
+    n_wall0 = n_free + n_bottom
+    half = 0.5 * length
+    solid[:] = 0.0
+    wall_b[:] = 0.0
+    wall_t[:] = 0.0
+    if velocity:
+        ux[:] = 0.0
+        uy[:] = 0.0
+    v_bottom = 0.0
+    v_top = 0.0
+    top = ny - 1.0
+    for p in range(n):
+        x = pos[p, 0]
+        a = np.pi * radius[p] * radius[p]
+        if p < n_free:
+            fy = (pos[p, 1] - y_bottom) * inv_dy
+            fy = 0.0 if fy < 0.0 else fy
+            fy = top if fy > top else fy
+        else:
+            a *= 0.5
+            fy = 0.0 if p < n_wall0 else top
+        fx = x * inv_dx
+        j0, j1, wx = _x_stencil(fx, nx)
+        i0 = int(fy)
+        i0 = ny - 2 if i0 > ny - 2 else i0
+        i0 = 0 if i0 < 0 else i0  # NaN
+        wy = fy - i0
+        a1 = a * wy
+        a0 = a - a1
+        if p < n_free:
+            k = i0 * nx
+            solid[k + j0] += a0 - a0 * wx
+            solid[k + j1] += a0 * wx
+            solid[k + nx + j0] += a1 - a1 * wx
+            solid[k + nx + j1] += a1 * wx
+        elif p < n_wall0:
+            wall_b[j0] += a - a * wx
+            wall_b[j1] += a * wx
+        else:
+            wall_t[j0] += a - a * wx
+            wall_t[j1] += a * wx
+        if mean:
+            ddx = x - ref[p, 0]
+            ddx = ddx - length if ddx > half else ddx
+            ddx = ddx + length if ddx < -half else ddx
+            vx = ddx * inv_dtf
+            vy = (pos[p, 1] - ref[p, 1]) * inv_dtf
+            ref[p, 0] = x
+            ref[p, 1] = pos[p, 1]
+        else:
+            vx = vel[p, 0]
+            vy = vel[p, 1]
+        if not velocity:
+            continue
+        if p == n_free:
+            v_bottom = vy
+        elif p == n_wall0:
+            v_top = vy
+        # u_x at (i, j + 1/2): x stencil shifted by half a cell, y stencil of the nodes
+        s0, s1, wxs = _x_stencil(fx - 0.5, nx)
+        k = 2 * i0 * nx
+        w = a0 - a0 * wxs
+        ux[k + 2 * s0] += w * vx
+        ux[k + 2 * s0 + 1] += w
+        w = a0 * wxs
+        ux[k + 2 * s1] += w * vx
+        ux[k + 2 * s1 + 1] += w
+        k += 2 * nx
+        w = a1 - a1 * wxs
+        ux[k + 2 * s0] += w * vx
+        ux[k + 2 * s0 + 1] += w
+        w = a1 * wxs
+        ux[k + 2 * s1] += w * vx
+        ux[k + 2 * s1 + 1] += w
+        # u_y at (i + 1/2, j): node x stencil, y stencil shifted by half a cell (padded rows)
+        fys = fy + 0.5  # = (fy − 1/2) + 1, the padded row coordinate, in [0.5, ny − 0.5]
+        r0 = int(fys)
+        r0 = ny - 1 if r0 > ny - 1 else r0
+        r0 = 0 if r0 < 0 else r0  # NaN
+        wys = fys - r0
+        b1 = a * wys
+        b0 = a - b1
+        k = 2 * r0 * nx
+        w = b0 - b0 * wx
+        uy[k + 2 * j0] += w * vy
+        uy[k + 2 * j0 + 1] += w
+        w = b0 * wx
+        uy[k + 2 * j1] += w * vy
+        uy[k + 2 * j1 + 1] += w
+        k += 2 * nx
+        w = b1 - b1 * wx
+        uy[k + 2 * j0] += w * vy
+        uy[k + 2 * j0 + 1] += w
+        w = b1 * wx
+        uy[k + 2 * j1] += w * vy
+        uy[k + 2 * j1 + 1] += w
+    return v_bottom, v_top
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def staggered_divergence(div, ux, uy, v_bottom, v_top, nx, ny, dx, dy):
+    """∇·u_s [1/s] on the (flat, ny·nx) porosity nodes from the sums of `deposit_grains`.
+
+    First the padded rows are folded back as odd mirror images across the wall lines (weight
+    w beyond a wall line adds w·(2 v_wall − u) to the first staggered row inside), then
+    u = Σ s A u / Σ s A (0 where no grain contributes), then the divergence as in
+    `velocity_divergence` (wall rows: (u_y(1/2) − v_wall)/(dy/2)). On exit the even entries
+    of ``ux``/``uy`` hold the velocities.
+    """
+    # mirror images: padded row 0 (i = −1) onto row 1 (i = 0); padded row ny onto ny − 1
+    lo = 2 * nx
+    hi = 2 * (ny - 1) * nx
+    top = 2 * ny * nx
+    for j in range(nx):
+        w = uy[2 * j + 1]
+        uy[lo + 2 * j] += 2.0 * v_bottom * w - uy[2 * j]
+        uy[lo + 2 * j + 1] += w
+        w = uy[top + 2 * j + 1]
+        uy[hi + 2 * j] += 2.0 * v_top * w - uy[top + 2 * j]
+        uy[hi + 2 * j + 1] += w
+    for k in range(nx * ny):
+        d = ux[2 * k + 1]
+        ux[2 * k] = ux[2 * k] / d if d > 0.0 else 0.0
+    for k in range(nx, nx * ny):
+        d = uy[2 * k + 1]
+        uy[2 * k] = uy[2 * k] / d if d > 0.0 else 0.0
+    idx = 1.0 / dx
+    idy = 1.0 / dy
+    ihy = 2.0 / dy
+    for i in range(ny):
+        o = i * nx
+        for j in range(nx):
+            jm = j - 1 if j > 0 else nx - 1
+            d = (ux[2 * (o + j)] - ux[2 * (o + jm)]) * idx
+            up = uy[2 * (o + nx + j)]  # u_y at i + 1/2 (padded row i + 1)
+            dn = uy[2 * (o + j)]  # u_y at i − 1/2 (padded row i)
+            if i == 0:
+                d += (up - v_bottom) * ihy
+            elif i == ny - 1:
+                d += (v_top - dn) * ihy
+            else:
+                d += (up - dn) * idy
+            div[o + j] = d
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -821,6 +1010,12 @@ def _line_block(work, nx, ny):
     return work[o : o + N_LINE_BLOCKS * max(nx, ny)]
 
 
+@njit(inline="always")
+def _velocity_blocks(work, nx, ny):
+    o = W_HEADER + N_NODE_BLOCKS * nx * ny + N_LINE_BLOCKS * max(nx, ny)
+    return work[o : o + 2 * nx * ny], work[o + 2 * nx * ny : o + velocity_size(nx, ny)]
+
+
 @njit(cache=True)
 def _refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top):
     gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
@@ -852,77 +1047,6 @@ def fluid_init(
 
 
 @njit(cache=True)
-def fluid_solve(P, phi, phi_prev, work, iparams, rparams, pos, vel, radius, n_free, n_bottom,
-                Lx, y_bottom, y_top, dt, deposit):  # fmt: skip
-    """The grid part of `fluid_step`: sub-step clock, then (on a solve step) Φ from the
-    deposited areas, forcing, ADI and ∇P/(1−Φ). With ``deposit`` False the solid areas must
-    already be in the work array (the fused coupled step deposits them while it moves the
-    grains, see `poregrain.coupling`)."""
-    nx = iparams[IP_NX]
-    ny = iparams[IP_NY]
-    n = nx * ny
-    dx = Lx / nx
-    dy = (y_top - y_bottom) / (ny - 1)
-    inv_dx = nx / Lx
-    inv_dy = (ny - 1) / (y_top - y_bottom)
-    Pf = P.reshape(n)
-    work[W_COUNTER] += 1.0
-    work[W_ELAPSED] += dt
-    if work[W_COUNTER] >= iparams[IP_SUBSTEPS]:
-        dt_f = work[W_ELAPSED]
-        work[W_COUNTER] = 0.0
-        work[W_ELAPSED] = 0.0
-        work[W_N_SOLVES] += 1.0
-        m = max(nx, ny)
-        line = _line_block(work, nx, ny)
-        wall_b = line[0:nx]
-        wall_t = line[m : m + nx]
-        solid = _flat_block(work, B_SOLID, nx, ny)
-        if deposit:
-            deposit_areas(solid, wall_b, wall_t, pos, radius, n_free, n_bottom, nx, ny, inv_dx,
-                          inv_dy, y_bottom)  # fmt: skip
-        solve = iparams[IP_HOLD] == 0
-        forcing = iparams[IP_FORCING]
-        beta = rparams[RP_BETA]
-        if solve and forcing == FORCING_VELOCITY_DIVERGENCE:
-            vb, vt = solid_velocity(
-                _node_block(work, 4, nx, ny), _node_block(work, 5, nx, ny),
-                _node_block(work, 6, nx, ny), _node_block(work, 7, nx, ny), pos, vel, radius,
-                n_free, n_bottom, Lx, y_bottom, y_top,
-            )  # fmt: skip
-            velocity_divergence(_node_block(work, 3, nx, ny), _node_block(work, 4, nx, ny),
-                                _node_block(work, 6, nx, ny), vb, vt, dx, dy)  # fmt: skip
-        perm = _flat_block(work, B_PERM, nx, ny)
-        acc = update_nodes(
-            phi.reshape(n), phi_prev.reshape(n), solid, Pf, _flat_block(work, 3, nx, ny),
-            _flat_block(work, B_DLOG, nx, ny), perm, wall_b, wall_t, nx, ny, dx, dy, dt_f,
-            solve, forcing, beta, rparams[RP_KC], iparams[IP_USE_FLOOR] != 0,
-            rparams[RP_K_FLOOR], iparams[IP_USE_CAP] != 0, rparams[RP_K_CAP],
-        )  # fmt: skip
-        # area-weighted mean dΦ/dt over the interval (diagnostic)
-        work[W_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f
-        if solve:
-            tx = _flat_block(work, B_TX, nx, ny)
-            ty = _flat_block(work, B_TY, nx, ny)
-            face_transmissibilities(tx, ty, perm, nx, ny, dt_f, dx, dy, rparams[RP_ETA])
-            adi_sweeps(
-                Pf, phi.reshape(n), tx, ty, _flat_block(work, B_ELIM, nx, ny),
-                _flat_block(work, B_CYC, nx, ny), line[2 * m : 3 * m], line[3 * m : 4 * m], nx,
-                ny, dx, dy, dt_f, beta, iparams[IP_BC_BOTTOM], rparams[RP_PB_BOTTOM],
-                rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
-                rparams[RP_COND_TOP],
-            )  # fmt: skip
-        gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf,
-                       solid, nx, ny, inv_dx, inv_dy)  # fmt: skip
-
-
-@njit(inline="always")
-def solves_next(work, iparams):
-    """True when the next `fluid_solve` call will solve (sub-step clock)."""
-    return work[W_COUNTER] + 1.0 >= iparams[IP_SUBSTEPS]
-
-
-@njit(cache=True)
 def fluid_step(
     P,
     phi,
@@ -932,6 +1056,7 @@ def fluid_step(
     rparams,
     pos,
     vel,
+    ref,
     radius,
     volume,
     n_free,
@@ -943,38 +1068,98 @@ def fluid_step(
     dt,
     force_out,
 ):
-    """Advance the pore fluid by one grain step and return the fluid forces.
+    """Advance the pore fluid by one grain step; returns the fluid forces on the walls.
 
     Called once per grain step, after the grain positions and velocities are updated. Every
-    ``substeps``-th call (``iparams[IP_SUBSTEPS]``) solves the fluid over the whole elapsed
-    interval Δt_f: Φ from the grains (Eqs. 19–21), forcing (Eq. 18 exact log-odds increment of
-    Φ over the interval, or Eq. 15 with ∇·u_s of Eq. 22 on the staggered grid), backward-Euler
-    x then y sweeps (Eq. 15's diffusion, Carman–Kozeny Eq. 24), then g = ∇P/(1−Φ) on the
-    nodes. Every call interpolates g to the current grain positions (Eq. 8).
+    ``substeps``-th call (``iparams[IP_SUBSTEPS]``, default 1: every step, the paper's scheme)
+    solves the fluid over the whole elapsed interval Δt_f: one pass over the grains for the
+    solid areas (Eqs. 19–21) and, with the Eq. 15 forcing, the staggered solid velocity
+    (Eq. 22; with sub-steps the mean velocity over the interval, from the displacement since
+    ``ref``); Φ, the forcing (Eq. 15: −Δt_f ∇·u_s/(βΦ); Eq. 18: the exact log-odds
+    increment of Φ over the interval), backward-Euler x then y sweeps (Eq. 15's diffusion,
+    Carman–Kozeny Eq. 24), g = ∇P/(1−Φ) on the nodes, and the fluid force −V_i g on each
+    grain at its current position (Eq. 8). Between solves the forces are held: ``force_out``
+    is left as it is and the wall forces of the last solve are returned.
 
     Args:
         P, phi, phi_prev: (ny, nx) pressure [Pa], porosity [-], porosity at the last solve.
         work: float64 scratch/state, `work_size(nx, ny)` long.
         iparams, rparams: packed parameters (``IP_*``, ``RP_*``).
-        pos, vel: (N, 2) grain positions [m], velocities [m/s]; radius, volume (N,) [m], [m³].
+        pos, vel: (N, 2) grain positions [m], velocities [m/s]; ``ref`` (N, 2) positions at
+            the last solve [m] (used and updated when sub-stepping); radius, volume (N,)
+            [m], [m³].
         n_free, n_bottom: number of free grains and of bottom wall grains.
         Lx: periodic length [m]; y_bottom, y_top: wall lines [m]; thickness: h [m].
         dt: grain time step [s].
-        force_out: (N, 2) overwritten with the fluid force on every grain [N] (zero for wall
-            grains and in prescribed mode).
+        force_out: (N, 2) fluid force on every grain [N] (zero for wall grains and in
+            prescribed mode), written on solve steps.
 
     Returns:
         (f_bottom_y, f_top_y): fluid forces on the bottom and top walls along +y [N].
     """
-    fluid_solve(P, phi, phi_prev, work, iparams, rparams, pos, vel, radius, n_free, n_bottom, Lx,
-                y_bottom, y_top, dt, True)  # fmt: skip
+    work[W_COUNTER] += 1.0
+    work[W_ELAPSED] += dt
+    substeps = iparams[IP_SUBSTEPS]
+    if work[W_COUNTER] < substeps:
+        return work[W_FORCE_BOTTOM], work[W_FORCE_TOP]
+    dt_f = work[W_ELAPSED]
+    work[W_COUNTER] = 0.0
+    work[W_ELAPSED] = 0.0
+    work[W_N_SOLVES] += 1.0
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
+    n = nx * ny
+    dx = Lx / nx
+    dy = (y_top - y_bottom) / (ny - 1)
     inv_dx = nx / Lx
     inv_dy = (ny - 1) / (y_top - y_bottom)
+    Pf = P.reshape(n)
+    m = max(nx, ny)
+    line = _line_block(work, nx, ny)
+    wall_b = line[0:nx]
+    wall_t = line[m : m + nx]
+    solid = _flat_block(work, B_SOLID, nx, ny)
+    solve = iparams[IP_HOLD] == 0
+    forcing = iparams[IP_FORCING]
+    beta = rparams[RP_BETA]
+    velocity = solve and forcing == FORCING_VELOCITY_DIVERGENCE
+    ux, uy = _velocity_blocks(work, nx, ny)
+    div = _flat_block(work, 3, nx, ny)
+    vb, vt = deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
+                            n_bottom, nx, ny, inv_dx, inv_dy, y_bottom, velocity, substeps > 1,
+                            1.0 / dt_f, Lx)  # fmt: skip
+    if velocity:
+        staggered_divergence(div, ux, uy, vb, vt, nx, ny, dx, dy)
+    perm = _flat_block(work, B_PERM, nx, ny)
+    acc = update_nodes(
+        phi.reshape(n), phi_prev.reshape(n), solid, Pf, div, _flat_block(work, B_DLOG, nx, ny),
+        perm, wall_b, wall_t, nx, ny, dx, dy, dt_f, solve, forcing, beta, rparams[RP_KC],
+        iparams[IP_USE_FLOOR] != 0, rparams[RP_K_FLOOR], iparams[IP_USE_CAP] != 0,
+        rparams[RP_K_CAP],
+    )  # fmt: skip
+    # area-weighted mean dΦ/dt over the interval (diagnostic)
+    work[W_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f
+    if solve:
+        tx = _flat_block(work, B_TX, nx, ny)
+        ty = _flat_block(work, B_TY, nx, ny)
+        face_transmissibilities(tx, ty, perm, nx, ny, dt_f, dx, dy, rparams[RP_ETA])
+        adi_sweeps(
+            Pf, phi.reshape(n), tx, ty, _flat_block(work, B_ELIM, nx, ny),
+            _flat_block(work, B_CYC, nx, ny), line[2 * m : 3 * m], line[3 * m : 4 * m], nx,
+            ny, dx, dy, dt_f, beta, iparams[IP_BC_BOTTOM], rparams[RP_PB_BOTTOM],
+            rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
+            rparams[RP_COND_TOP],
+        )  # fmt: skip
+    gx = _flat_block(work, B_GX, nx, ny)
+    gy = _flat_block(work, B_GY, nx, ny)
+    gradient_field(gx, gy, Pf, solid, nx, ny, inv_dx, inv_dy)
     if iparams[IP_MODE] == MODE_PRESCRIBED:
         force_out[:, :] = 0.0
-        return 0.0, 0.0
-    gather_forces(force_out, _flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
-                  pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom)  # fmt: skip
-    return wall_fluid_forces(P, Lx, thickness)
+        fb = 0.0
+        ft = 0.0
+    else:
+        gather_forces(force_out, gx, gy, pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom)
+        fb, ft = wall_fluid_forces(P, Lx, thickness)
+    work[W_FORCE_BOTTOM] = fb
+    work[W_FORCE_TOP] = ft
+    return fb, ft
