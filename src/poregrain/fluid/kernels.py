@@ -441,19 +441,30 @@ def deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
 
     Returns the mean velocities of the bottom and top wall (0 without wall grains) [m/s].
     """
-    n = pos.shape[0]
-    n_wall0 = n_free + n_bottom
-    half = 0.5 * length
     solid[:] = 0.0
     wall_b[:] = 0.0
     wall_t[:] = 0.0
     if velocity:
         ux[:] = 0.0
         uy[:] = 0.0
+    return deposit_range(0, pos.shape[0], solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
+                         n_free, n_bottom, nx, ny, inv_dx, inv_dy, y_bottom, velocity, mean,
+                         inv_dtf, length)  # fmt: skip
+
+
+@njit(inline="always")
+def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
+                  n_bottom, nx, ny, inv_dx, inv_dy, y_bottom, velocity, mean, inv_dtf,
+                  length):  # fmt: skip
+    """The body of `deposit_grains` for grains ``lo:hi``, adding into the outputs (not
+    zeroed). Wall grains are placed on their wall row; returns (v_bottom, v_top) of the wall
+    grains met (0 otherwise)."""
+    n_wall0 = n_free + n_bottom
+    half = 0.5 * length
     v_bottom = 0.0
     v_top = 0.0
     top = ny - 1.0
-    for p in range(n):
+    for p in range(lo, hi):
         x = pos[p, 0]
         a = np.pi * radius[p] * radius[p]
         if p < n_free:
@@ -1105,37 +1116,64 @@ def fluid_step(
     dt_f = work[W_ELAPSED]
     work[W_COUNTER] = 0.0
     work[W_ELAPSED] = 0.0
-    work[W_N_SOLVES] += 1.0
+    nx = iparams[IP_NX]
+    ny = iparams[IP_NY]
+    m = max(nx, ny)
+    line = _line_block(work, nx, ny)
+    ux, uy = _velocity_blocks(work, nx, ny)
+    inv_dx = nx / Lx
+    inv_dy = (ny - 1) / (y_top - y_bottom)
+    vb, vt = deposit_grains(_flat_block(work, B_SOLID, nx, ny), line[0:nx], line[m : m + nx],
+                            ux, uy, pos, vel, ref, radius, n_free, n_bottom, nx, ny, inv_dx,
+                            inv_dy, y_bottom, needs_velocity(iparams), substeps > 1, 1.0 / dt_f,
+                            Lx)  # fmt: skip
+    fb, ft = fluid_grid(P, phi, phi_prev, work, iparams, rparams, vb, vt, Lx, y_bottom, y_top,
+                        thickness, dt_f)  # fmt: skip
+    if iparams[IP_MODE] == MODE_PRESCRIBED:
+        force_out[:, :] = 0.0
+    else:
+        gather_forces(force_out, _flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
+                      pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom)  # fmt: skip
+    return fb, ft
+
+
+@njit(inline="always")
+def needs_velocity(iparams):
+    """True when a solve needs the staggered solid velocity (Eq. 15 forcing, not held)."""
+    return iparams[IP_HOLD] == 0 and iparams[IP_FORCING] == FORCING_VELOCITY_DIVERGENCE
+
+
+@njit(cache=True)
+def fluid_grid(P, phi, phi_prev, work, iparams, rparams, v_bottom, v_top, Lx, y_bottom, y_top,
+               thickness, dt_f):  # fmt: skip
+    """The grid part of a solve over the interval ``dt_f`` [s], after the grain deposit (solid
+    areas in the work array's solid block and wall lines, velocity sums in its velocity
+    blocks, wall velocities ``v_bottom``, ``v_top`` [m/s]): ∇·u_s, Φ, forcing, k(Φ), the ADI
+    sweeps, g = ∇P/(1−Φ) on the nodes; returns the fluid forces on the walls (also stored,
+    held until the next solve; 0 in prescribed mode)."""
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
     n = nx * ny
     dx = Lx / nx
     dy = (y_top - y_bottom) / (ny - 1)
-    inv_dx = nx / Lx
-    inv_dy = (ny - 1) / (y_top - y_bottom)
     Pf = P.reshape(n)
     m = max(nx, ny)
     line = _line_block(work, nx, ny)
-    wall_b = line[0:nx]
-    wall_t = line[m : m + nx]
     solid = _flat_block(work, B_SOLID, nx, ny)
     solve = iparams[IP_HOLD] == 0
     forcing = iparams[IP_FORCING]
     beta = rparams[RP_BETA]
-    velocity = solve and forcing == FORCING_VELOCITY_DIVERGENCE
-    ux, uy = _velocity_blocks(work, nx, ny)
+    work[W_N_SOLVES] += 1.0
     div = _flat_block(work, 3, nx, ny)
-    vb, vt = deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
-                            n_bottom, nx, ny, inv_dx, inv_dy, y_bottom, velocity, substeps > 1,
-                            1.0 / dt_f, Lx)  # fmt: skip
-    if velocity:
-        staggered_divergence(div, ux, uy, vb, vt, nx, ny, dx, dy)
+    if needs_velocity(iparams):
+        ux, uy = _velocity_blocks(work, nx, ny)
+        staggered_divergence(div, ux, uy, v_bottom, v_top, nx, ny, dx, dy)
     perm = _flat_block(work, B_PERM, nx, ny)
     acc = update_nodes(
         phi.reshape(n), phi_prev.reshape(n), solid, Pf, div, _flat_block(work, B_DLOG, nx, ny),
-        perm, wall_b, wall_t, nx, ny, dx, dy, dt_f, solve, forcing, beta, rparams[RP_KC],
-        iparams[IP_USE_FLOOR] != 0, rparams[RP_K_FLOOR], iparams[IP_USE_CAP] != 0,
-        rparams[RP_K_CAP],
+        perm, line[0:nx], line[m : m + nx], nx, ny, dx, dy, dt_f, solve, forcing, beta,
+        rparams[RP_KC], iparams[IP_USE_FLOOR] != 0, rparams[RP_K_FLOOR],
+        iparams[IP_USE_CAP] != 0, rparams[RP_K_CAP],
     )  # fmt: skip
     # area-weighted mean dΦ/dt over the interval (diagnostic)
     work[W_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f
@@ -1150,15 +1188,11 @@ def fluid_step(
             rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
             rparams[RP_COND_TOP],
         )  # fmt: skip
-    gx = _flat_block(work, B_GX, nx, ny)
-    gy = _flat_block(work, B_GY, nx, ny)
-    gradient_field(gx, gy, Pf, solid, nx, ny, inv_dx, inv_dy)
-    if iparams[IP_MODE] == MODE_PRESCRIBED:
-        force_out[:, :] = 0.0
-        fb = 0.0
-        ft = 0.0
-    else:
-        gather_forces(force_out, gx, gy, pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom)
+    gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf, solid,
+                   nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom))  # fmt: skip
+    fb = 0.0
+    ft = 0.0
+    if iparams[IP_MODE] != MODE_PRESCRIBED:
         fb, ft = wall_fluid_forces(P, Lx, thickness)
     work[W_FORCE_BOTTOM] = fb
     work[W_FORCE_TOP] = ft
