@@ -84,3 +84,57 @@ def test_short_coupled_shear_runs(tmp_path, walls):
     if walls == "undrained":
         # dense layer dilates under shear: undrained pressure drops (dilatancy hardening)
         assert ts["pressure_mean"][-1] < 0
+
+
+needs_threads = pytest.mark.skipif(
+    __import__("numba").get_num_threads() < 2, reason="the team kernel needs 2 threads"
+)
+
+
+def _coupled_run(layer, parallel, use_team=True, substeps=1, threads=None, steps=2500):
+    import numba
+
+    state, box, _ = layer
+    fluid = pg.PoreFluid(
+        permeability_prefactor=4.6e-13, bottom=pg.Drained(), top=pg.Undrained(), substeps=substeps
+    )
+    model = pg.Model(
+        state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid,
+        parallel=parallel,
+    )  # fmt: skip
+    model.use_team = use_team
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads or before)
+    try:
+        model.advance(steps, model.stable_dt())
+    finally:
+        numba.set_num_threads(before)
+    return model
+
+
+@needs_threads
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps):
+    """One parallel region per chunk of coupled steps (per-thread deposit copies, the grid
+    solved by one thread while the others compute contacts) against the serial kernel:
+    the same physics up to the order of the sums (differences at round-off, grown by the
+    dynamics over 2500 steps)."""
+    serial = _coupled_run(layer36, False, substeps=substeps)
+    team = _coupled_run(layer36, True, substeps=substeps)
+    assert team.use_team and team.pairs.builds == serial.pairs.builds > 1
+    P0, P1 = serial.fluid.field.pressure, team.fluid.field.pressure
+    assert np.abs(P1 - P0).max() < 1e-6 * np.abs(P0).max()
+    assert np.abs(team.state.position - serial.state.position).max() < 1e-9 * 1e-3
+    assert np.abs(team.ext - serial.ext).max() < 1e-6 * np.abs(serial.ext).max()
+    assert abs(team.wall[8] - serial.wall[8]) < 1e-6 * abs(serial.wall[8])
+    assert team.fluid.field.work[0] == serial.fluid.field.work[0]  # the sub-step clock
+
+
+@needs_threads
+def test_coupled_team_kernel_falls_back_when_blocks_cannot_run_concurrently(layer36):
+    reference = _coupled_run(layer36, True, use_team=False, steps=200)
+    with pytest.warns(RuntimeWarning, match="did not run concurrently"):
+        model = _coupled_run(layer36, True, threads=1, steps=200)
+    assert not model.use_team and model.steps == 200
+    assert np.array_equal(model.state.position, reference.state.position)
+    assert np.array_equal(model.fluid.field.pressure, reference.fluid.field.pressure)

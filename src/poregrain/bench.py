@@ -6,8 +6,10 @@ is that of steady shear, then timed:
 
 * ``grain_steps_per_s``: serial kernels (one core), fused ``Model.advance``;
 * ``grain_steps_per_s_parallel``: the multi-threaded kernels on all cores;
-* ``coupled``: the same with the pore fluid (drained, k_c = 4.6e-11 m²), serial, and the
-  ratio of the coupled to the dry step cost;
+* ``coupled_grain_steps_per_s`` (``_parallel``): the same with the pore fluid (default
+  `PoreFluid`: drained, k_c = 4.6e-11 m², Eq. 15 forcing, solved every step), serial and on
+  all cores, and ``coupled_over_dry`` (``_parallel``): the ratio of the coupled to the dry
+  step cost in the same mode;
 * ``phases``: shares of the serial step spent in neighbours (list rebuilds, amortised),
   forces (contacts), integration, walls (wall sums and top-wall motion), fluid (coupled
   case) and output (one time-series row per default output interval, amortised).
@@ -66,7 +68,7 @@ def reference_model(
 
 
 def run_bench(
-    steps: int = 20000, warmup: int = 20000, repeats: int = 3, coupled: bool = True, rows: int = 70
+    steps: int = 20000, warmup: int = 20000, repeats: int = 5, coupled: bool = True, rows: int = 70
 ) -> dict:
     """Measure; returns the JSON-able result (see module docstring)."""
     base = reference_model(rows=rows)
@@ -164,6 +166,13 @@ def run_bench(
         result["coupled_grain_steps_per_s"] = n * steps / t_wet
         result["coupled_over_dry"] = t_wet / serial
         phases["fluid"] = max(t_wet - serial, 0.0) / steps
+        wet_par = reference_model(fluid=PoreFluid(), rows=rows, parallel=True)
+        wet_par.set_state(wet_snap)
+        wet_par.advance(10, dt)
+        wet_par.set_state(wet_snap)
+        t_wet_par = _best(lambda: wet_par.advance(steps, dt), repeats)
+        result["coupled_grain_steps_per_s_parallel"] = n * steps / t_wet_par
+        result["coupled_over_dry_parallel"] = t_wet_par / t_par
     total = sum(phases.values())
     result["phases"] = {name: v / total for name, v in phases.items()}
     result["phase_us"] = {name: 1e6 * v for name, v in phases.items()}
@@ -190,6 +199,11 @@ def format_bench(r: dict) -> str:
         lines.append(
             f"  coupled (serial)     {r['coupled_grain_steps_per_s']:.3e} grain-steps/s "
             f"(coupled/dry step cost x{r['coupled_over_dry']:.2f})"
+        )
+    if "coupled_grain_steps_per_s_parallel" in r:
+        lines.append(
+            f"  coupled ({r['threads']} threads) {r['coupled_grain_steps_per_s_parallel']:.3e} "
+            f"grain-steps/s (coupled/dry step cost x{r['coupled_over_dry_parallel']:.2f})"
         )
     lines.append("  share of time per phase:")
     for name, share in r["phases"].items():

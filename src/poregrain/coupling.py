@@ -16,11 +16,11 @@ from __future__ import annotations
 from dataclasses import asdict
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .fluid import kernels as fk
 from .fluid.field import FluidField
-from .grains import engine
+from .grains import engine, team
 from .grains.engine import OK
 
 
@@ -218,6 +218,7 @@ class CoupledFluid:
         box = model.box
         self.field = FluidField(params, box.length, box.y_bottom, box.y_top, model.mean_diameter)
         self.pressure_bound = None
+        self._deposits = None  # per-thread deposit copies of the team kernel
 
     def initialize(self, model) -> None:
         s = model.state
@@ -260,7 +261,25 @@ class CoupledFluid:
             f.rparams,
             model.box.thickness,
         )
-        if model.parallel:
+        if model.parallel and model.use_team:
+            if self._deposits is None or self._deposits.shape[0] != model.block_acc.shape[0]:
+                self._deposits = np.zeros(
+                    (model.block_acc.shape[0], deposit_size(self.field.nx, self.field.ny))
+                )
+            k = advance_coupled_team(
+                n_steps,
+                dt,
+                *common,
+                model.block_acc,
+                model.block_bounds,
+                model.team_bounds,
+                model.team_sync,
+                model.team_slots,
+                self._deposits,
+            )
+            if model.info[0] == engine.TEAM_FAIL:
+                model._team_failed()
+        elif model.parallel:
             k = advance_coupled_parallel(
                 n_steps, dt, *common, model.block_acc, model.block_bounds, model.d2buf
             )
@@ -359,3 +378,402 @@ class CoupledFluid:
 
     def set_state(self, state: dict) -> None:
         self.field.set_state(state)
+
+
+# ---------------------------------------------------------------------------------------------
+# Multi-threaded coupled steps in one parallel region (a team, see grains/team.py)
+# ---------------------------------------------------------------------------------------------
+@njit(inline="always")
+def _sum_deposits(dep, work, nx, ny):
+    """Add the blocks' deposit copies ``dep[b]`` into the work array's solid block, wall lines
+    and velocity blocks (overwriting them), in block order."""
+    n = nx * ny
+    m = max(nx, ny)
+    solid = fk._flat_block(work, fk.B_SOLID, nx, ny)
+    line = fk._line_block(work, nx, ny)
+    ux, uy = fk._velocity_blocks(work, nx, ny)
+    nb = dep.shape[0]
+    for k in range(n):
+        v = 0.0
+        for b in range(nb):
+            v += dep[b, k]
+        solid[k] = v
+    for j in range(nx):
+        vb = 0.0
+        vt = 0.0
+        for b in range(nb):
+            vb += dep[b, n + j]
+            vt += dep[b, n + nx + j]
+        line[j] = vb
+        line[m + j] = vt
+    o = n + 2 * nx
+    for k in range(ux.shape[0]):
+        v = 0.0
+        for b in range(nb):
+            v += dep[b, o + k]
+        ux[k] = v
+    o += ux.shape[0]
+    for k in range(uy.shape[0]):
+        v = 0.0
+        for b in range(nb):
+            v += dep[b, o + k]
+        uy[k] = v
+
+
+def deposit_size(nx: int, ny: int) -> int:
+    """Length of one block's deposit copy: solid (ny·nx), two wall lines (nx), velocities."""
+    return nx * ny + 2 * nx + int(fk.velocity_size(nx, ny))
+
+
+@njit(cache=True)
+def _coupled_worker(
+    b,
+    n_steps,
+    dt,
+    pos,
+    vel,
+    omega,
+    ref,
+    radius,
+    volume,
+    inv_mass,
+    inv_inertia,
+    pair_i,
+    pair_j,
+    spring,
+    pconst,
+    disp,
+    force,
+    torque,
+    ext,
+    rp,
+    ip,
+    wall,
+    P,
+    phi,
+    phi_prev,
+    work,
+    fip,
+    frp,
+    thickness,
+    acc,
+    bounds,
+    gbounds,
+    sync,
+    slots,
+    dep,
+    result,
+):
+    """Block b of :func:`advance_coupled_team`.
+
+    Per step: (A) block 0 solves the fluid if the last step deposited (sum of the blocks'
+    deposit copies, `kernels.fluid_grid`), every block its pair forces; barrier; (B) every
+    block gathers the fluid force −V g of its free grains (if a solve just happened) and
+    integrates them, block 0 also the walls; on a solve step every block deposits its grains
+    into its own copy ``dep[b]``; barrier; every block takes the same stop decision. The top
+    wall's new height, which the deposit's grid needs, is evaluated by every block from the
+    same sums (the same arithmetic as the walls' own update). After the last step block 0
+    completes a pending solve and gathers all forces, so the state is that of the serial
+    kernel (up to the order of the deposit sums)."""
+    nb = acc.shape[0]
+    n = pos.shape[0]
+    n_free = ip[1]
+    n_bottom = ip[2]
+    n_wall0 = n_free + n_bottom
+    length = rp[4]
+    out = acc[b]
+    nx = fip[fk.IP_NX]
+    ny = fip[fk.IP_NY]
+    substeps = fip[fk.IP_SUBSTEPS]
+    velocity = fk.needs_velocity(fip)
+    mean = substeps > 1
+    coupled = fip[fk.IP_MODE] != fk.MODE_PRESCRIBED
+    nn = nx * ny
+    nu = fk.velocity_size(nx, ny)
+    counter = work[fk.W_COUNTER]  # the fluid clock: read before the join, written by block 0
+    elapsed = work[fk.W_ELAPSED]  # only after it
+    o_ux = nn + 2 * nx
+    o_uy = o_ux + 2 * nn
+    o_end = nn + 2 * nx + nu
+    if not team.team_join(sync, b, nb):
+        if b == 0:
+            result[0] = 0
+            result[1] = engine.TEAM_FAIL
+            result[2] = -1
+        return
+    mine = dep[b]
+    generation = 0
+    done = n_steps
+    status = OK
+    where = -1
+    pending = False  # deposits made, fluid not solved yet
+    fresh = False  # fluid solved, forces not gathered yet
+    dt_f = 0.0
+    vb = 0.0
+    vt = 0.0
+    for s in range(n_steps):
+        y_top = wall[1]
+        y_bottom = wall[0]
+        v_top_old = wall[2]  # block 0 updates it in phase B
+        if pending:
+            fresh = True
+            pending = False
+            if b == 0:
+                _sum_deposits(dep, work, nx, ny)
+                fb, ft = fk.fluid_grid(P, phi, phi_prev, work, fip, frp, vb, vt, length,
+                                       y_bottom, y_top, thickness, dt_f)  # fmt: skip
+                wall[8] = ft
+                wall[9] = fb
+        for g in range(n_free, n):
+            out[g, 0] = 0.0
+            out[g, 1] = 0.0
+            out[g, 2] = 0.0
+        slots[b, 0] = engine._block_forces(
+            bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
+            dt, out,
+        )  # fmt: skip
+        generation += 1
+        if not team.barrier(sync, b, nb, generation):
+            status = engine.TEAM_FAIL
+            done = s
+            break
+        overlaps = 0.0
+        for u in range(nb):
+            overlaps += slots[u, 0]
+        if overlaps > 0.0:
+            status = engine.OVERLAP
+            done = s
+            break
+        g0 = gbounds[b]
+        g1 = gbounds[b + 1]
+        if fresh:
+            fresh = False
+            if coupled:
+                gx = fk._flat_block(work, fk.B_GX, nx, ny)
+                gy = fk._flat_block(work, fk.B_GY, nx, ny)
+                inv_dx = nx / length
+                inv_dy = (ny - 1) / (y_top - y_bottom)
+                for g in range(g0, g1):
+                    k00, k01, k10, k11, wx, wy = fk.grain_cell(
+                        pos[g, 0], pos[g, 1], nx, ny, inv_dx, inv_dy, y_bottom
+                    )
+                    lo = gx[k00] + wx * (gx[k01] - gx[k00])
+                    up = gx[k10] + wx * (gx[k11] - gx[k10])
+                    fx = lo + wy * (up - lo)
+                    lo = gy[k00] + wx * (gy[k01] - gy[k00])
+                    up = gy[k10] + wx * (gy[k11] - gy[k10])
+                    fy = lo + wy * (up - lo)
+                    ext[g, 0] = -volume[g] * fx
+                    ext[g, 1] = -volume[g] * fy
+            else:
+                for g in range(g0, g1):
+                    ext[g, 0] = 0.0
+                    ext[g, 1] = 0.0
+        # the top wall's contact force and new height, as the walls' own update computes them
+        fyt = 0.0
+        for g in range(n_wall0, n):
+            fy = 0.0
+            for u in range(nb):
+                fy += acc[u, g, 1]
+            fyt += fy
+        y_top_new = y_top + engine.top_wall_velocity(v_top_old, wall[8], rp, ip, dt, fyt) * dt
+        lo_y = rp[13]
+        hi_y = y_top + rp[14]
+        d2max = 0.0
+        nbad = 0
+        for g in range(g0, g1):
+            fx = 0.0
+            fy = 0.0
+            tq = 0.0
+            for u in range(nb):
+                fx += acc[u, g, 0]
+                fy += acc[u, g, 1]
+                tq += acc[u, g, 2]
+                acc[u, g, 0] = 0.0
+                acc[u, g, 1] = 0.0
+                acc[u, g, 2] = 0.0
+            force[g, 0] = fx
+            force[g, 1] = fy
+            torque[g] = tq
+            d2 = engine._integrate_body(
+                g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
+            )
+            if d2 > d2max:
+                d2max = d2
+            y = pos[g, 1]
+            if not (y > lo_y and y < hi_y):
+                nbad += 1
+        counter += 1.0
+        elapsed += dt
+        deposit = counter >= substeps
+        if deposit:
+            dt_f = elapsed
+            counter = 0.0
+            elapsed = 0.0
+            mine[:] = 0.0
+            inv_dy = (ny - 1) / (y_top_new - y_bottom)
+            fk.deposit_range(g0, g1, mine[0:nn], mine[nn : nn + nx], mine[nn + nx : o_ux],
+                             mine[o_ux:o_uy], mine[o_uy:o_end], pos, vel, ref, radius, n_free,
+                             n_bottom, nx, ny, nx / length, inv_dy, y_bottom, velocity, mean,
+                             1.0 / dt_f, length)  # fmt: skip
+        if b == 0:
+            for g in range(n_free, n):
+                fx = 0.0
+                fy = 0.0
+                for u in range(nb):
+                    fx += acc[u, g, 0]
+                    fy += acc[u, g, 1]
+                force[g, 0] = fx
+                force[g, 1] = fy
+            engine._wall_sums(force, torque, n_free, n_bottom, n, wall)
+            d2w = engine._move_walls(
+                pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length
+            )
+            if d2w > d2max:
+                d2max = d2w
+            work[fk.W_COUNTER] = counter
+            work[fk.W_ELAPSED] = elapsed
+            if deposit:
+                vb, vt = fk.deposit_range(n_free, n, mine[0:nn], mine[nn : nn + nx],
+                                          mine[nn + nx : o_ux], mine[o_ux:o_uy],
+                                          mine[o_uy:o_end], pos, vel,
+                                          ref, radius, n_free, n_bottom, nx, ny, nx / length,
+                                          (ny - 1) / (wall[1] - y_bottom), y_bottom, velocity,
+                                          mean, 1.0 / dt_f, length)  # fmt: skip
+        pending = deposit
+        slots[b, 1] = d2max
+        slots[b, 2] = nbad
+        generation += 1
+        if not team.barrier(sync, b, nb, generation):
+            status = engine.TEAM_FAIL
+            done = s + 1
+            break
+        bad_grains = 0.0
+        d2all = 0.0
+        for u in range(nb):
+            bad_grains += slots[u, 2]
+            if slots[u, 1] > d2all:
+                d2all = slots[u, 1]
+        if bad_grains > 0.0:
+            if b == 0:
+                status, where = engine._bounds_scan(pos, n_free, lo_y, max(hi_y, wall[1] + rp[14]))
+            else:
+                status = engine.ESCAPE
+            done = s + 1
+            break
+        if d2all > rp[12]:
+            status = engine.REBUILD
+            done = s + 1
+            break
+    if b == 0:
+        if status != engine.TEAM_FAIL:
+            y_top = wall[1]
+            if pending:
+                _sum_deposits(dep, work, nx, ny)
+                fb, ft = fk.fluid_grid(P, phi, phi_prev, work, fip, frp, vb, vt, length,
+                                       wall[0], y_top, thickness, dt_f)  # fmt: skip
+                wall[8] = ft
+                wall[9] = fb
+                fresh = True
+            if fresh:
+                if coupled:
+                    fk.gather_forces(ext, fk._flat_block(work, fk.B_GX, nx, ny),
+                                     fk._flat_block(work, fk.B_GY, nx, ny), pos, volume, n_free,
+                                     nx, ny, nx / length, (ny - 1) / (y_top - wall[0]),
+                                     wall[0])  # fmt: skip
+                else:
+                    ext[:, :] = 0.0
+        result[0] = done
+        result[1] = status
+        result[2] = where
+
+
+@njit(cache=True, parallel=True)
+def advance_coupled_team(
+    n_steps,
+    dt,
+    pos,
+    vel,
+    omega,
+    ref,
+    radius,
+    volume,
+    inv_mass,
+    inv_inertia,
+    pair_i,
+    pair_j,
+    spring,
+    pconst,
+    m,
+    disp,
+    force,
+    torque,
+    ext,
+    rp,
+    ip,
+    wall,
+    info,
+    P,
+    phi,
+    phi_prev,
+    work,
+    fip,
+    frp,
+    thickness,
+    acc,
+    bounds,
+    gbounds,
+    sync,
+    slots,
+    dep,
+):
+    """Multi-threaded coupled steps in one parallel region (see `_coupled_worker`); the same
+    physics and order of operations as :func:`advance_coupled`. Returns the steps done;
+    ``info`` as the serial kernel, ``TEAM_FAIL`` (no step done) when the blocks could not run
+    concurrently."""
+    nb = acc.shape[0]
+    for k in range(sync.shape[0]):
+        sync[k] = 0
+    result = sync[8 * nb + 1 : 8 * nb + 4]
+    for b in prange(nb):
+        _coupled_worker(
+            b,
+            n_steps,
+            dt,
+            pos,
+            vel,
+            omega,
+            ref,
+            radius,
+            volume,
+            inv_mass,
+            inv_inertia,
+            pair_i,
+            pair_j,
+            spring,
+            pconst,
+            disp,
+            force,
+            torque,
+            ext,
+            rp,
+            ip,
+            wall,
+            P,
+            phi,
+            phi_prev,
+            work,
+            fip,
+            frp,
+            thickness,
+            acc,
+            bounds,
+            gbounds,
+            sync,
+            slots,
+            dep,
+            result,
+        )
+    info[0] = result[1]
+    info[1] = result[2]
+    return result[0]

@@ -281,7 +281,6 @@ class Model:
                     )
                     if self.info[0] == engine.TEAM_FAIL:
                         self._team_failed()
-                        continue
                 elif self.parallel:
                     k = engine.advance_dry_blocks(
                         *args, self.block_acc, self.block_bounds, self.d2buf
@@ -291,6 +290,8 @@ class Model:
             done += k
             self.steps += k
             status = int(self.info[0])
+            if status == engine.TEAM_FAIL:
+                continue  # retried with the two-region kernels (use_team is now False)
             if status == engine.REBUILD:
                 self._rebuild()
             elif status != engine.OK:

@@ -177,24 +177,31 @@ def _integrate_body(
 
 
 @njit(inline="always")
+def top_wall_velocity(v_old, f_fluid, rp, ip, dt, fy_contacts):
+    """The top wall's new vertical velocity [m/s] from its velocity ``v_old`` [m/s], the fluid
+    force ``f_fluid`` and the contact force ``fy_contacts`` on it along y [N] (see
+    `_move_walls`); pure, so every thread of a team can evaluate it."""
+    mode = ip[4]
+    if mode == 1:
+        return 0.0
+    load = rp[5] * rp[6]
+    acc = (fy_contacts + f_fluid - load) / rp[8]
+    v = v_old + acc * dt
+    if mode == 2:
+        v -= rp[15] * v * dt
+        cap = rp[16]
+        if v > cap:
+            v = cap
+        elif v < -cap:
+            v = -cap
+    return v
+
+
+@njit(inline="always")
 def _move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length):
     """Top wall: V_sh imposed along x; along y ``M ÿ = F_contacts + F_fluid − σ_n L_x h``
     (mode 0), fixed (mode 1), or the same with drag and a speed cap (mode 2, preparation)."""
-    mode = ip[4]
-    if mode == 1:
-        wall[2] = 0.0
-    else:
-        load = rp[5] * rp[6]
-        acc = (wall[5] + wall[8] - load) / rp[8]
-        v = wall[2] + acc * dt
-        if mode == 2:
-            v -= rp[15] * v * dt
-            cap = rp[16]
-            if v > cap:
-                v = cap
-            elif v < -cap:
-                v = -cap
-        wall[2] = v
+    wall[2] = top_wall_velocity(wall[2], wall[8], rp, ip, dt, wall[5])
     vy = wall[2]
     vx = rp[7]
     wall[1] += vy * dt
