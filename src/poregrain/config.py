@@ -242,7 +242,13 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
                 exclusive_minimum=True,
                 maximum=0.3,
             ),
-            Field("parallel", bool, False, "use the multi-threaded contact kernels"),
+            Field(
+                "parallel",
+                bool,
+                False,
+                "use all cores (one parallel region per chunk of steps; results depend on "
+                "the thread count, not on timing)",
+            ),
             _nonneg(
                 "wall_time_limit",
                 0.0,
@@ -358,7 +364,14 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
                 "two-way coupling, or pressure from the grains only",
                 choices=("coupled", "prescribed"),
             ),
-            Field("substeps", int, 1, "fluid substeps per grain step", minimum=1),
+            Field(
+                "substeps",
+                int,
+                1,
+                "solve the fluid every k grain steps (forces held between solves; changes "
+                "the dynamics, see docs/physics.md)",
+                minimum=1,
+            ),
             Field("bottom", str, "drained", "bottom boundary condition", choices=_BOUNDARY),
             Field("top", str, "drained", "top boundary condition", choices=_BOUNDARY),
             _f("bottom_pressure", 0.0, "reservoir pressure below the bottom wall", "Pa"),

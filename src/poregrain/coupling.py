@@ -108,7 +108,7 @@ def advance_coupled(
     return n_steps
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def advance_coupled_parallel(
     n_steps,
     dt,

@@ -59,7 +59,10 @@ class PoreFluid:
             measured: a loose undrained layer that dilates yet pressurizes).
         mode: ``"coupled"`` (two-way, default) or ``"prescribed"`` (infinitely stiff
             grains: the fluid responds to the grain motion, no force back; Goren et al. 2010).
-        substeps: solve the fluid every ``substeps`` grain steps [-], default 1.
+        substeps: solve the fluid every ``substeps`` grain steps [-], default 1 (the paper);
+            with k > 1 the forcing uses the whole interval (mean velocity from the
+            displacements) and the fluid forces are held between solves — cheaper, but it
+            changes the coupled dynamics (docs/physics.md, "Sub-stepping the fluid").
 
     >>> f"{PoreFluid().permeability(0.2):.4g}"  # Eq. 24 at Φ = 0.2 [m²]
     '1.972e-10'

@@ -450,7 +450,7 @@ def sum_integrate_parallel(
     return OK, -1
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def advance_dry_blocks(
     n_steps,
     dt,
