@@ -19,9 +19,11 @@ __version__ = "0.1.0"
 
 import os as _os  # noqa: E402
 
-# The multi-threaded kernels run two short parallel regions per step; OpenMP threads that
-# spin between them instead of sleeping are measured 10-15 % faster (set it to PASSIVE to
-# give the cores back between regions). Only effective if numba is not imported yet.
+# The multi-threaded kernels open one parallel region per chunk of steps (between neighbour-
+# list rebuilds); OpenMP threads that spin between regions instead of sleeping are measured
+# ≈ 10 % faster there (and 6× faster for the two-region fallback kernels). The price: after
+# a multi-threaded run the idle threads keep spinning. Set OMP_WAIT_POLICY=PASSIVE before
+# importing poregrain to give the cores back. Only effective if numba is not imported yet.
 _os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 
 from .fluid.boundary_conditions import Drained, PartiallyDrained, Undrained  # noqa: E402

@@ -88,8 +88,8 @@ def run_bench(
     base.set_state(snap)
     base.advance(steps, dt)
     rebuilds = base.pairs.builds - builds0
-    par = reference_model(parallel=True, rows=rows)
-    t_par = timed(par)
+    # (all serial timings first: after a parallel region the idle OpenMP threads spin,
+    # which can slow a serial thread on the other core)
     # phases (serial kernels, same state)
     base.set_state(snap)
     s, p = base.state, base.pairs
@@ -138,6 +138,20 @@ def run_bench(
         "walls": t_walls,
         "output": t_out,
     }
+    wet = wet_snap = t_wet = None
+    if coupled:
+        from .fluid.pore_fluid import PoreFluid
+
+        wet = reference_model(fluid=PoreFluid(), rows=rows)
+        wet_snap = dict(snap)
+        wet.advance(10, dt)
+        wet_snap.update({k2: v for k2, v in wet.get_state().items() if k2.startswith("fluid_")})
+        wet.set_state(wet_snap)
+        wet.advance(10, dt)
+        wet.set_state(wet_snap)
+        t_wet = _best(lambda: wet.advance(steps, dt), repeats)
+    par = reference_model(parallel=True, rows=rows)
+    t_par = timed(par)
     result = {
         "grains": int(n),
         "free_grains": int(s.n_free),
@@ -155,14 +169,6 @@ def run_bench(
     if coupled:
         from .fluid.pore_fluid import PoreFluid
 
-        wet = reference_model(fluid=PoreFluid(), rows=rows)
-        wet_snap = dict(snap)
-        wet.advance(10, dt)
-        wet_snap.update({k2: v for k2, v in wet.get_state().items() if k2.startswith("fluid_")})
-        wet.set_state(wet_snap)
-        wet.advance(10, dt)
-        wet.set_state(wet_snap)
-        t_wet = _best(lambda: wet.advance(steps, dt), repeats)
         result["coupled_grain_steps_per_s"] = n * steps / t_wet
         result["coupled_over_dry"] = t_wet / serial
         phases["fluid"] = max(t_wet - serial, 0.0) / steps
