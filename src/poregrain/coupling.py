@@ -481,7 +481,6 @@ def _coupled_worker(
     n_bottom = ip[2]
     n_wall0 = n_free + n_bottom
     length = rp[4]
-    out = acc[b]
     nx = fip[fk.IP_NX]
     ny = fip[fk.IP_NY]
     substeps = fip[fk.IP_SUBSTEPS]
@@ -524,23 +523,14 @@ def _coupled_worker(
                                        y_bottom, y_top, thickness, dt_f)  # fmt: skip
                 wall[8] = ft
                 wall[9] = fb
-        for g in range(n_free, n):
-            out[g, 0] = 0.0
-            out[g, 1] = 0.0
-            out[g, 2] = 0.0
-        slots[b, 0] = engine._block_forces(
-            bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
-            dt, out,
-        )  # fmt: skip
+        engine.team_pairs(b, bounds, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
+                          dt, acc, n_free, slots)  # fmt: skip
         generation += 1
         if not team.barrier(sync, b, nb, generation):
             status = engine.TEAM_FAIL
             done = s
             break
-        overlaps = 0.0
-        for u in range(nb):
-            overlaps += slots[u, 0]
-        if overlaps > 0.0:
+        if engine.team_overlaps(slots, nb):
             status = engine.OVERLAP
             done = s
             break
@@ -549,60 +539,22 @@ def _coupled_worker(
         if fresh:
             fresh = False
             if coupled:
-                gx = fk._flat_block(work, fk.B_GX, nx, ny)
-                gy = fk._flat_block(work, fk.B_GY, nx, ny)
-                inv_dx = nx / length
-                inv_dy = (ny - 1) / (y_top - y_bottom)
-                for g in range(g0, g1):
-                    k00, k01, k10, k11, wx, wy = fk.grain_cell(
-                        pos[g, 0], pos[g, 1], nx, ny, inv_dx, inv_dy, y_bottom
-                    )
-                    lo = gx[k00] + wx * (gx[k01] - gx[k00])
-                    up = gx[k10] + wx * (gx[k11] - gx[k10])
-                    fx = lo + wy * (up - lo)
-                    lo = gy[k00] + wx * (gy[k01] - gy[k00])
-                    up = gy[k10] + wx * (gy[k11] - gy[k10])
-                    fy = lo + wy * (up - lo)
-                    ext[g, 0] = -volume[g] * fx
-                    ext[g, 1] = -volume[g] * fy
+                fk.gather_range(g0, g1, ext, fk._flat_block(work, fk.B_GX, nx, ny),
+                                fk._flat_block(work, fk.B_GY, nx, ny), pos, volume, nx, ny,
+                                nx / length, (ny - 1) / (y_top - y_bottom), y_bottom)  # fmt: skip
             else:
                 for g in range(g0, g1):
                     ext[g, 0] = 0.0
                     ext[g, 1] = 0.0
         # the top wall's contact force and new height, as the walls' own update computes them
-        fyt = 0.0
-        for g in range(n_wall0, n):
-            fy = 0.0
-            for u in range(nb):
-                fy += acc[u, g, 1]
-            fyt += fy
+        fyt = engine.team_top_contact_force(acc, n_wall0, n)
         y_top_new = y_top + engine.top_wall_velocity(v_top_old, wall[8], rp, ip, dt, fyt) * dt
         lo_y = rp[13]
         hi_y = y_top + rp[14]
-        d2max = 0.0
-        nbad = 0
-        for g in range(g0, g1):
-            fx = 0.0
-            fy = 0.0
-            tq = 0.0
-            for u in range(nb):
-                fx += acc[u, g, 0]
-                fy += acc[u, g, 1]
-                tq += acc[u, g, 2]
-                acc[u, g, 0] = 0.0
-                acc[u, g, 1] = 0.0
-                acc[u, g, 2] = 0.0
-            force[g, 0] = fx
-            force[g, 1] = fy
-            torque[g] = tq
-            d2 = engine._integrate_body(
-                g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
-            )
-            if d2 > d2max:
-                d2max = d2
-            y = pos[g, 1]
-            if not (y > lo_y and y < hi_y):
-                nbad += 1
+        d2max, nbad = engine.team_integrate(
+            g0, g1, acc, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp,
+            dt, lo_y, hi_y,
+        )  # fmt: skip
         counter += 1.0
         elapsed += dt
         deposit = counter >= substeps
@@ -617,20 +569,8 @@ def _coupled_worker(
                              n_bottom, nx, ny, nx / length, inv_dy, y_bottom, velocity, mean,
                              1.0 / dt_f, length)  # fmt: skip
         if b == 0:
-            for g in range(n_free, n):
-                fx = 0.0
-                fy = 0.0
-                for u in range(nb):
-                    fx += acc[u, g, 0]
-                    fy += acc[u, g, 1]
-                force[g, 0] = fx
-                force[g, 1] = fy
-            engine._wall_sums(force, torque, n_free, n_bottom, n, wall)
-            d2w = engine._move_walls(
-                pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length
-            )
-            if d2w > d2max:
-                d2max = d2w
+            d2w = engine.team_walls(acc, pos, vel, omega, disp, force, torque, rp, ip, wall, dt)
+            d2max = max(d2max, d2w)
             work[fk.W_COUNTER] = counter
             work[fk.W_ELAPSED] = elapsed
             if deposit:
@@ -648,21 +588,8 @@ def _coupled_worker(
             status = engine.TEAM_FAIL
             done = s + 1
             break
-        bad_grains = 0.0
-        d2all = 0.0
-        for u in range(nb):
-            bad_grains += slots[u, 2]
-            if slots[u, 1] > d2all:
-                d2all = slots[u, 1]
-        if bad_grains > 0.0:
-            if b == 0:
-                status, where = engine._bounds_scan(pos, n_free, lo_y, max(hi_y, wall[1] + rp[14]))
-            else:
-                status = engine.ESCAPE
-            done = s + 1
-            break
-        if d2all > rp[12]:
-            status = engine.REBUILD
+        status, where = engine.team_decision(b, slots, nb, pos, n_free, lo_y, hi_y, wall, rp)
+        if status != OK:
             done = s + 1
             break
     if b == 0:

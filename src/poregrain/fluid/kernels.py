@@ -958,21 +958,28 @@ def interpolate_to_grains(out, field, pos, n, Lx, y_bottom, y_top, scale):
         out[p] = scale[p] * (lo + wy * (up - lo))
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def gather_forces(force_out, gx, gy, pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom):
-    """Flat-grid (ny·nx ``gx``, ``gy``) form of `grain_fluid_force`."""
-    for p in range(n_free):
+@njit(inline="always")
+def gather_range(lo, hi, force_out, gx, gy, pos, volume, nx, ny, inv_dx, inv_dy, y_bottom):
+    """``force_out[p] = −V_p g(x_p)`` for free grains ``lo:hi`` (Eq. 8 with the Eq. 19
+    weights; ``gx``, ``gy`` the flat ∇P/(1−Φ) node fields)."""
+    for p in range(lo, hi):
         k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], pos[p, 1], nx, ny, inv_dx, inv_dy,
                                                 y_bottom)  # fmt: skip
-        lo = gx[k00] + wx * (gx[k01] - gx[k00])
-        up = gx[k10] + wx * (gx[k11] - gx[k10])
-        fx = lo + wy * (up - lo)
-        lo = gy[k00] + wx * (gy[k01] - gy[k00])
-        up = gy[k10] + wx * (gy[k11] - gy[k10])
-        fy = lo + wy * (up - lo)
+        a = gx[k00] + wx * (gx[k01] - gx[k00])
+        b = gx[k10] + wx * (gx[k11] - gx[k10])
+        fx = a + wy * (b - a)
+        a = gy[k00] + wx * (gy[k01] - gy[k00])
+        b = gy[k10] + wx * (gy[k11] - gy[k10])
+        fy = a + wy * (b - a)
         v = volume[p]
         force_out[p, 0] = -v * fx
         force_out[p, 1] = -v * fy
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def gather_forces(force_out, gx, gy, pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom):
+    """Flat-grid (ny·nx ``gx``, ``gy``) form of `grain_fluid_force`."""
+    gather_range(0, n_free, force_out, gx, gy, pos, volume, nx, ny, inv_dx, inv_dy, y_bottom)
     for p in range(n_free, force_out.shape[0]):
         force_out[p, 0] = 0.0
         force_out[p, 1] = 0.0

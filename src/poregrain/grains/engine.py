@@ -550,6 +550,117 @@ def pair_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip):
 TEAM_FAIL = 5
 
 
+@njit(inline="always")
+def team_pairs(b, bounds, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, acc,
+               n_free, slots):  # fmt: skip
+    """Phase A of a team step for block b: zero its wall-grain accumulators (the free ones
+    were zeroed when they were summed), add its pair block's forces into ``acc[b]`` and
+    publish its overlap count in ``slots[b, 0]``."""
+    out = acc[b]
+    for g in range(n_free, pos.shape[0]):
+        out[g, 0] = 0.0
+        out[g, 1] = 0.0
+        out[g, 2] = 0.0
+    slots[b, 0] = _block_forces(bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j,
+                                spring, pconst, rp, ip, dt, out)  # fmt: skip
+
+
+@njit(inline="always")
+def team_overlaps(slots, nb):
+    """True when some block saw an overlap beyond the limit (after the first barrier)."""
+    overlaps = 0.0
+    for u in range(nb):
+        overlaps += slots[u, 0]
+    return overlaps > 0.0
+
+
+@njit(inline="always")
+def team_integrate(g0, g1, acc, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext,
+                   disp, rp, dt, lo, hi):  # fmt: skip
+    """Phase B for free grains ``g0:g1``: sum (and zero) the blocks' accumulators in block
+    order, integrate; returns (max |disp|², grains outside (lo, hi))."""
+    nb = acc.shape[0]
+    length = rp[4]
+    d2max = 0.0
+    nbad = 0
+    for g in range(g0, g1):
+        fx = 0.0
+        fy = 0.0
+        tq = 0.0
+        for u in range(nb):
+            fx += acc[u, g, 0]
+            fy += acc[u, g, 1]
+            tq += acc[u, g, 2]
+            acc[u, g, 0] = 0.0
+            acc[u, g, 1] = 0.0
+            acc[u, g, 2] = 0.0
+        force[g, 0] = fx
+        force[g, 1] = fy
+        torque[g] = tq
+        d2 = _integrate_body(
+            g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
+        )
+        if d2 > d2max:
+            d2max = d2
+        y = pos[g, 1]
+        if not (y > lo and y < hi):
+            nbad += 1
+    return d2max, nbad
+
+
+@njit(inline="always")
+def team_top_contact_force(acc, n_top0, n):
+    """Σ over the top wall grains of their y contact force, in the order `team_walls` (and
+    `_wall_sums`) uses, so every block gets the same bits."""
+    nb = acc.shape[0]
+    fyt = 0.0
+    for g in range(n_top0, n):
+        fy = 0.0
+        for u in range(nb):
+            fy += acc[u, g, 1]
+        fyt += fy
+    return fyt
+
+
+@njit(inline="always")
+def team_walls(acc, pos, vel, omega, disp, force, torque, rp, ip, wall, dt):
+    """Block 0's part of phase B: wall contact forces from the accumulators, wall motion;
+    returns the walls' max |disp|²."""
+    nb = acc.shape[0]
+    n = pos.shape[0]
+    n_free = ip[1]
+    n_bottom = ip[2]
+    for g in range(n_free, n):
+        fx = 0.0
+        fy = 0.0
+        for u in range(nb):
+            fx += acc[u, g, 0]
+            fy += acc[u, g, 1]
+        force[g, 0] = fx
+        force[g, 1] = fy
+    _wall_sums(force, torque, n_free, n_bottom, n, wall)
+    return _move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, rp[4])
+
+
+@njit(inline="always")
+def team_decision(b, slots, nb, pos, n_free, lo, hi, wall, rp):
+    """The stop decision every block takes after the second barrier from the published
+    slots: (OK, -1), (REBUILD, -1), or NAN / ESCAPE with the grain (found by block 0)."""
+    bad_grains = 0.0
+    d2all = 0.0
+    for u in range(nb):
+        bad_grains += slots[u, 2]
+        if slots[u, 1] > d2all:
+            d2all = slots[u, 1]
+    if bad_grains > 0.0:
+        if b == 0:
+            return _bounds_scan(pos, n_free, lo, max(hi, wall[1] + rp[14]))
+        return ESCAPE, -1
+    if d2all > rp[12]:
+        return REBUILD, -1
+    return OK, -1
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def _team_worker(
     b,
@@ -583,11 +694,7 @@ def _team_worker(
     them, block 0 also the walls; barrier; every block takes the same stop decision from the
     per-block ``slots`` (0 overlaps, 1 max |disp|², 2 grains out of bounds)."""
     nb = acc.shape[0]
-    n = pos.shape[0]
     n_free = ip[1]
-    n_bottom = ip[2]
-    length = rp[4]
-    out = acc[b]
     if not team.team_join(sync, b, nb):
         if b == 0:
             result[0] = 0
@@ -600,76 +707,26 @@ def _team_worker(
     where = -1
     for s in range(n_steps):
         y_top = wall[1]
-        for g in range(n_free, n):
-            out[g, 0] = 0.0
-            out[g, 1] = 0.0
-            out[g, 2] = 0.0
-        slots[b, 0] = _block_forces(
-            bounds[b],
-            bounds[b + 1],
-            pos,
-            vel,
-            omega,
-            pair_i,
-            pair_j,
-            spring,
-            pconst,
-            rp,
-            ip,
-            dt,
-            out,
-        )
+        team_pairs(b, bounds, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, acc,
+                   n_free, slots)  # fmt: skip
         generation += 1
         if not team.barrier(sync, b, nb, generation):
             status = TEAM_FAIL
             done = s
             break
-        overlaps = 0.0
-        for u in range(nb):
-            overlaps += slots[u, 0]
-        if overlaps > 0.0:
+        if team_overlaps(slots, nb):
             status = OVERLAP
             done = s
             break
         lo = rp[13]
         hi = y_top + rp[14]
-        d2max = 0.0
-        nbad = 0
-        for g in range(gbounds[b], gbounds[b + 1]):
-            fx = 0.0
-            fy = 0.0
-            tq = 0.0
-            for u in range(nb):
-                fx += acc[u, g, 0]
-                fy += acc[u, g, 1]
-                tq += acc[u, g, 2]
-                acc[u, g, 0] = 0.0
-                acc[u, g, 1] = 0.0
-                acc[u, g, 2] = 0.0
-            force[g, 0] = fx
-            force[g, 1] = fy
-            torque[g] = tq
-            d2 = _integrate_body(
-                g, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, dt, length
-            )
-            if d2 > d2max:
-                d2max = d2
-            y = pos[g, 1]
-            if not (y > lo and y < hi):
-                nbad += 1
+        d2max, nbad = team_integrate(
+            gbounds[b], gbounds[b + 1], acc, pos, vel, omega, inv_mass, inv_inertia, force,
+            torque, ext, disp, rp, dt, lo, hi,
+        )  # fmt: skip
         if b == 0:
-            for g in range(n_free, n):
-                fx = 0.0
-                fy = 0.0
-                for u in range(nb):
-                    fx += acc[u, g, 0]
-                    fy += acc[u, g, 1]
-                force[g, 0] = fx
-                force[g, 1] = fy
-            _wall_sums(force, torque, n_free, n_bottom, n, wall)
-            d2w = _move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length)
-            if d2w > d2max:
-                d2max = d2w
+            d2max = max(d2max, team_walls(acc, pos, vel, omega, disp, force, torque, rp, ip,
+                                          wall, dt))  # fmt: skip
         slots[b, 1] = d2max
         slots[b, 2] = nbad
         generation += 1
@@ -677,21 +734,8 @@ def _team_worker(
             status = TEAM_FAIL
             done = s + 1
             break
-        bad_grains = 0.0
-        d2all = 0.0
-        for u in range(nb):
-            bad_grains += slots[u, 2]
-            if slots[u, 1] > d2all:
-                d2all = slots[u, 1]
-        if bad_grains > 0.0:
-            if b == 0:
-                status, where = _bounds_scan(pos, n_free, lo, max(hi, wall[1] + rp[14]))
-            else:
-                status = ESCAPE
-            done = s + 1
-            break
-        if d2all > rp[12]:
-            status = REBUILD
+        status, where = team_decision(b, slots, nb, pos, n_free, lo, hi, wall, rp)
+        if status != OK:
             done = s + 1
             break
     if b == 0:
