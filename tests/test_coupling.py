@@ -131,10 +131,9 @@ def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps):
 
 
 @needs_threads
-def test_coupled_team_kernel_falls_back_when_blocks_cannot_run_concurrently(layer36):
+def test_coupled_with_fewer_threads_than_blocks_runs_the_two_region_kernel(layer36):
     reference = _coupled_run(layer36, True, use_team=False, steps=200)
-    with pytest.warns(RuntimeWarning, match="did not run concurrently"):
-        model = _coupled_run(layer36, True, threads=1, steps=200)
-    assert not model.use_team and model.steps == 200
+    model = _coupled_run(layer36, True, threads=1, steps=200)
+    assert model.steps == 200
     assert np.array_equal(model.state.position, reference.state.position)
     assert np.array_equal(model.fluid.field.pressure, reference.fluid.field.pressure)

@@ -261,7 +261,7 @@ class CoupledFluid:
             f.rparams,
             model.box.thickness,
         )
-        if model.parallel and model.use_team:
+        if model.parallel and model.team_ready():
             if self._deposits is None or self._deposits.shape[0] != model.block_acc.shape[0]:
                 self._deposits = np.zeros(
                     (model.block_acc.shape[0], deposit_size(self.field.nx, self.field.ny))

@@ -270,7 +270,7 @@ class Model:
                     self.wall,
                     self.info,
                 )
-                if self.parallel and self.use_team:
+                if self.parallel and self.team_ready():
                     k = engine.advance_dry_team(
                         *args,
                         self.block_acc,
@@ -300,16 +300,25 @@ class Model:
         self.box.y_top = float(self.wall[1])
         return done
 
+    def team_ready(self) -> bool:
+        """True when the one-region team kernels can run: enabled, and Numba has at least as
+        many threads as there are blocks (otherwise the two-region kernels run, which give
+        the same result with any number of threads)."""
+        import numba
+
+        return self.use_team and numba.get_num_threads() >= self.block_acc.shape[0]
+
     def _team_failed(self) -> None:
-        """The team kernel's blocks did not run concurrently (fewer threads than blocks):
-        use the two-region kernels from now on (same results, slower)."""
+        """The team kernel's blocks did not run concurrently although there were enough
+        threads (the handshake timed out): use the two-region kernels from now on (same
+        results, slower)."""
         import warnings
 
         self.use_team = False
         warnings.warn(
             f"poregrain: the {self.block_acc.shape[0]} thread blocks of the one-region "
-            "kernel did not run concurrently (numba has fewer threads?); using the "
-            "two-region parallel kernels instead",
+            "kernel did not run concurrently (the threads did not start within the "
+            "handshake's time); using the two-region parallel kernels instead",
             RuntimeWarning,
             stacklevel=3,
         )

@@ -130,11 +130,44 @@ def test_one_region_team_kernel_reproduces_two_region_kernel(packed):
 
 
 @needs_threads
-def test_team_kernel_falls_back_when_blocks_cannot_run_concurrently(packed):
-    """With fewer threads than blocks the handshake fails; no step is lost or repeated."""
+def test_with_fewer_threads_than_blocks_the_two_region_kernel_runs(packed):
+    """A model made with 2 blocks, run with 1 thread: the team kernel is not tried (it would
+    wait for a block that never comes) and the result is the same bits."""
     reference = _sheared(packed, False, steps=300)
-    with pytest.warns(RuntimeWarning, match="did not run concurrently"):
-        model = _sheared(packed, True, steps=300, threads=1)
-    assert not model.use_team
+    model = _sheared(packed, True, steps=300, threads=1)
+    assert model.use_team  # still enabled for when the threads are back
     assert model.steps == 300
     assert np.array_equal(model.state.position, reference.state.position)
+
+
+@needs_threads
+def test_team_handshake_never_lets_a_lone_block_go_on():
+    """The handshake of grains/team.py: with the blocks run concurrently every block goes
+    on; run one after another (one thread) every block gives up, after a bounded wait, and
+    the abort flag is raised so no later barrier can wait forever."""
+    import numba
+    from numba import njit, prange
+
+    from poregrain.grains import team
+
+    @njit(parallel=True)
+    def join(sync, out):
+        nb = out.shape[0]
+        for b in prange(nb):
+            ok = team.team_join(sync, b, nb)
+            out[b] = 1 if ok else 0
+            if ok:  # and a barrier after it passes
+                out[b] += 2 if team.barrier(sync, b, nb, 1) else 0
+
+    nb = 2
+    sync, out = np.zeros(8 * (nb + 1), dtype=np.int64), np.zeros(nb, dtype=np.int64)
+    join(sync, out)
+    assert list(out) == [3, 3] and sync[8 * nb] == 0
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        sync[:] = 0
+        join(sync, out)
+    finally:
+        numba.set_num_threads(before)
+    assert list(out) == [0, 0] and sync[8 * nb] == 1

@@ -31,8 +31,9 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-# spins (each a CPU pause, ~10-100 ns) a block waits for the others at the handshake
-JOIN_SPINS = 1 << 24
+# spins (each a CPU pause, ≈ 23 ns here) a block waits for the others in each round of the
+# handshake: ≈ 1.5 s, far beyond a thread's start-up or a scheduler time slice
+JOIN_SPINS = 1 << 26
 
 _X86 = platform.machine().lower() in ("x86_64", "amd64", "i386", "i686")
 
