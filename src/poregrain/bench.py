@@ -12,7 +12,9 @@ is that of steady shear, then timed:
   step cost in the same mode;
 * ``phases``: shares of the serial step spent in neighbours (list rebuilds, amortised),
   forces (contacts), integration, walls (wall sums and top-wall motion), fluid (coupled
-  case) and output (one time-series row per default output interval, amortised).
+  case: the coupled minus the dry step) and output (one time-series row per default output
+  interval, amortised); each timed on its own (``phase_us``), so they need not add up to
+  ``step_us`` exactly.
 """
 
 from __future__ import annotations
@@ -35,6 +37,15 @@ from .walls.shear_walls import ShearWalls
 def _time_forces(n, pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force, torque):
     for _ in range(n):
         engine.contact_forces(pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force, torque)
+
+
+@njit(cache=True)
+def _time_integrate(n, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip,
+                    wall, dt):  # fmt: skip
+    for _ in range(n):
+        engine.integrate(
+            pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip, wall, dt
+        )
 
 
 @njit(cache=True)
@@ -127,10 +138,29 @@ def run_bench(
     )
     _time_walls(1, *wargs)
     t_walls = _best(lambda: _time_walls(k, *wargs), repeats) / k
+    # (at rest, top wall held: the same arithmetic, and nothing drifts while it is timed)
+    ip_fixed = base.ip.copy()
+    ip_fixed[4] = 1
+    iargs = (
+        s.position.copy(),
+        np.zeros_like(s.velocity),
+        s.omega.copy(),
+        s.inv_mass,
+        s.inv_inertia,
+        np.zeros_like(base.force),
+        np.zeros_like(base.torque),
+        base.ext,
+        np.zeros_like(base.disp),
+        base.rp,
+        ip_fixed,
+        base.wall.copy(),
+        dt,
+    )
+    _time_integrate(1, *iargs)
+    t_integ = _best(lambda: _time_integrate(k, *iargs), repeats) / k
     t_build = _best(base._rebuild, repeats) * rebuilds / steps
     t_out = _best(base.diagnostics, repeats) / max(1, round(1e-4 / dt))
     t_step = serial / steps
-    t_integ = max(t_step - t_forces - t_walls - t_build, 0.0)
     phases = {
         "neighbours": t_build,
         "forces": t_forces,
