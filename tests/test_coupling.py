@@ -137,3 +137,39 @@ def test_coupled_with_fewer_threads_than_blocks_runs_the_two_region_kernel(layer
     assert model.steps == 200
     assert np.array_equal(model.state.position, reference.state.position)
     assert np.array_equal(model.fluid.field.pressure, reference.fluid.field.pressure)
+
+
+@needs_threads
+def test_parallel_coupled_restart_is_bit_identical(layer36):
+    """Everything the multi-threaded coupled step carries from one call to the next is in
+    `get_state` (sub-step clock, reference positions, held forces)."""
+    model = _coupled_run(layer36, True, substeps=3, steps=301)
+    dt = model.stable_dt()
+    saved = model.get_state()
+    model.advance(500, dt)
+    a = model.get_state()
+    model.set_state(saved)
+    model.advance(500, dt)
+    b = model.get_state()
+    for key in a:
+        if isinstance(a[key], np.ndarray):
+            assert np.array_equal(a[key], b[key]), key
+
+
+@needs_threads
+def test_switching_between_team_and_two_region_kernels_keeps_the_forces(layer36):
+    """A run that goes from the one-region to the two-region kernels (threads taken away)
+    continues as if it had used the two-region kernels throughout (to round-off)."""
+    import numba
+
+    steps = 400
+    ref = _coupled_run(layer36, True, use_team=False, steps=steps)
+    mixed = _coupled_run(layer36, True, steps=steps // 2)
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        mixed.advance(steps - steps // 2, mixed.stable_dt())
+    finally:
+        numba.set_num_threads(before)
+    assert np.abs(mixed.state.position - ref.state.position).max() < 1e-12
+    assert abs(mixed.wall[5] - ref.wall[5]) < 1e-6 * abs(ref.wall[5])

@@ -145,6 +145,7 @@ def advance_coupled_parallel(
     d2buf,
 ):
     """Run up to ``n_steps`` coupled steps (multi-threaded grain kernels)."""
+    acc[:] = 0.0  # (a team kernel may have left wall-grain entries)
     n_free = ip[1]
     n_bottom = ip[2]
     length = rp[4]
@@ -491,6 +492,7 @@ def _coupled_worker(
     nu = fk.velocity_size(nx, ny)
     counter = work[fk.W_COUNTER]  # the fluid clock: read before the join, written by block 0
     elapsed = work[fk.W_ELAPSED]  # only after it
+    acc[b] = 0.0  # only block b writes it (the kernels leave wall-grain entries behind)
     o_ux = nn + 2 * nx
     o_uy = o_ux + 2 * nn
     o_end = nn + 2 * nx + nu

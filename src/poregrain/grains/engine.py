@@ -477,6 +477,7 @@ def advance_dry_blocks(
     d2buf,
 ):
     """Multi-threaded dry steps with per-block force accumulators."""
+    acc[:] = 0.0  # (a team kernel may have left wall-grain entries)
     for s in range(n_steps):
         st, bad = pair_forces_blocks(
             pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, acc, bounds
@@ -695,6 +696,7 @@ def _team_worker(
     per-block ``slots`` (0 overlaps, 1 max |disp|², 2 grains out of bounds)."""
     nb = acc.shape[0]
     n_free = ip[1]
+    acc[b] = 0.0  # only block b writes it (the kernels leave wall-grain entries behind)
     if not team.team_join(sync, b, nb):
         if b == 0:
             result[0] = 0
