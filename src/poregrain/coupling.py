@@ -220,6 +220,8 @@ class CoupledFluid:
         self.field = FluidField(params, box.length, box.y_bottom, box.y_top, model.mean_diameter)
         self.pressure_bound = None
         self._deposits = None  # per-thread deposit copies of the team kernel
+        self._split_key = None
+        self._split = None
 
     def initialize(self, model) -> None:
         s = model.state
@@ -267,13 +269,14 @@ class CoupledFluid:
                 self._deposits = np.zeros(
                     (model.block_acc.shape[0], deposit_size(self.field.nx, self.field.ny))
                 )
+            pair_bounds, grain_bounds = self._team_split(model)
             k = advance_coupled_team(
                 n_steps,
                 dt,
                 *common,
                 model.block_acc,
-                model.block_bounds,
-                model.team_bounds,
+                pair_bounds,
+                grain_bounds,
                 model.team_sync,
                 model.team_slots,
                 self._deposits,
@@ -289,6 +292,28 @@ class CoupledFluid:
         f.y_bottom = float(model.wall[0])
         f.y_top = float(model.wall[1])
         return k
+
+    #: Block 0 of the coupled team also solves the grid while the others compute contacts,
+    #: so it takes fewer pairs: (nb − 1)/nb of this many per grid node (measured best here
+    #: among 0–5: ≈ 4 % faster than an even split); free grains are split evenly.
+    SOLVE_PAIRS_PER_NODE = 2.0
+
+    def _team_split(self, model) -> tuple[np.ndarray, np.ndarray]:
+        """Pair and free-grain ranges of the coupled team's blocks: a fixed function of the
+        pair list and the grid, so runs stay deterministic."""
+        key = (model.pairs.builds, model.pairs.m)
+        if self._split_key != key:
+            nb = model.block_acc.shape[0]
+            m = model.pairs.m
+            solve = self.SOLVE_PAIRS_PER_NODE * self.field.nx * self.field.ny
+            first = max(m / nb - solve * (nb - 1) / nb, 0.25 * m / nb)
+            cuts = np.concatenate(([0.0], first + (m - first) * np.arange(nb) / max(nb - 1, 1)))
+            pairs = np.round(cuts).astype(np.int64)
+            pairs[-1] = m
+            grains = np.linspace(0, model.state.n_free, nb + 1).round().astype(np.int64)
+            self._split = (pairs, grains)
+            self._split_key = key
+        return self._split
 
     # ------------------------------------------------------------ imposed pressure
     def set_uniform_pressure(self, model, pressure: float, hold: bool = True) -> None:
