@@ -269,7 +269,7 @@ class CoupledFluid:
                 self._deposits = np.zeros(
                     (model.block_acc.shape[0], deposit_size(self.field.nx, self.field.ny))
                 )
-            pair_bounds, grain_bounds = self._team_split(model)
+            pair_bounds, grain_bounds, touch = self._team_split(model)
             k = advance_coupled_team(
                 n_steps,
                 dt,
@@ -277,6 +277,7 @@ class CoupledFluid:
                 model.block_acc,
                 pair_bounds,
                 grain_bounds,
+                touch,
                 model.team_sync,
                 model.team_slots,
                 self._deposits,
@@ -298,9 +299,10 @@ class CoupledFluid:
     #: among 0–5: ≈ 4 % faster than an even split); free grains are split evenly.
     SOLVE_PAIRS_PER_NODE = 2.0
 
-    def _team_split(self, model) -> tuple[np.ndarray, np.ndarray]:
-        """Pair and free-grain ranges of the coupled team's blocks: a fixed function of the
-        pair list and the grid, so runs stay deterministic."""
+    def _team_split(self, model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pair ranges, free-grain ranges and the grains each pair block reaches, of the
+        coupled team's blocks: a fixed function of the pair list and the grid, so runs stay
+        deterministic."""
         key = (model.pairs.builds, model.pairs.m)
         if self._split_key != key:
             nb = model.block_acc.shape[0]
@@ -311,7 +313,10 @@ class CoupledFluid:
             pairs = np.round(cuts).astype(np.int64)
             pairs[-1] = m
             grains = np.linspace(0, model.state.n_free, nb + 1).round().astype(np.int64)
-            self._split = (pairs, grains)
+            touch = np.zeros((nb, 2), dtype=np.int64)
+            p = model.pairs
+            engine.touched_ranges(p.pair_i, p.pair_j, pairs, model.state.n_free, touch)
+            self._split = (pairs, grains, touch)
             self._split_key = key
         return self._split
 
@@ -485,6 +490,7 @@ def _coupled_worker(
     acc,
     bounds,
     gbounds,
+    touch,
     sync,
     slots,
     dep,
@@ -550,8 +556,8 @@ def _coupled_worker(
                                        y_bottom, y_top, thickness, dt_f)  # fmt: skip
                 wall[8] = ft
                 wall[9] = fb
-        engine.team_pairs(b, bounds, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
-                          dt, acc, n_free, slots)  # fmt: skip
+        engine.team_pairs(b, bounds, touch, pos, vel, omega, pair_i, pair_j, spring, pconst, rp,
+                          ip, dt, acc, n_free, slots)  # fmt: skip
         generation += 1
         if not team.barrier(sync, b, nb, generation):
             status = engine.TEAM_FAIL
@@ -579,8 +585,8 @@ def _coupled_worker(
         lo_y = rp[13]
         hi_y = y_top + rp[14]
         d2max, nbad = engine.team_integrate(
-            g0, g1, acc, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp,
-            dt, lo_y, hi_y,
+            g0, g1, acc, touch, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext,
+            disp, rp, dt, lo_y, hi_y,
         )  # fmt: skip
         counter += 1.0
         elapsed += dt
@@ -677,6 +683,7 @@ def advance_coupled_team(
     acc,
     bounds,
     gbounds,
+    touch,
     sync,
     slots,
     dep,
@@ -723,6 +730,7 @@ def advance_coupled_team(
             acc,
             bounds,
             gbounds,
+            touch,
             sync,
             slots,
             dep,

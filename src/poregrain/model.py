@@ -120,6 +120,7 @@ class Model:
         self.block_bounds = np.zeros(nblocks + 1, dtype=np.int64)
         # one-region team kernel (grains/team.py): free-grain ranges, barrier words, slots
         self.team_bounds = np.zeros(nblocks + 1, dtype=np.int64)
+        self.team_touch = np.zeros((nblocks, 2), dtype=np.int64)
         self.team_sync = np.zeros(8 * (nblocks + 1), dtype=np.int64)
         self.team_slots = np.zeros((nblocks, 8))
         self.use_team = nblocks > 1
@@ -225,6 +226,7 @@ class Model:
         starts = p.pair_i[self.block_bounds[1:-1]] if p.m else np.zeros(nblocks - 1, np.int64)
         tb = np.concatenate(([0], np.minimum(starts, n_free), [n_free]))
         self.team_bounds = np.maximum.accumulate(tb).astype(np.int64)
+        engine.touched_ranges(p.pair_i, p.pair_j, self.block_bounds, n_free, self.team_touch)
 
     # ------------------------------------------------------------------ stepping
     def step(self, dt: float) -> None:
@@ -276,6 +278,7 @@ class Model:
                         self.block_acc,
                         self.block_bounds,
                         self.team_bounds,
+                        self.team_touch,
                         self.team_sync,
                         self.team_slots,
                     )

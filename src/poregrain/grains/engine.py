@@ -551,13 +551,39 @@ def pair_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip):
 TEAM_FAIL = 5
 
 
+@njit(cache=True)
+def touched_ranges(pair_i, pair_j, bounds, n_free, out):
+    """``out[b] = (lo, hi)``: the free grains ``lo:hi`` that pair block b can add force to
+    (pairs have i < j; j beyond the free grains is a wall grain). Outside its range a
+    block's accumulator is never written, so the team kernels neither zero nor read it."""
+    for b in range(bounds.shape[0] - 1):
+        lo = n_free
+        hi = 0
+        for p in range(bounds[b], bounds[b + 1]):
+            i = pair_i[p]
+            j = pair_j[p]
+            lo = min(lo, i)
+            hi = max(hi, i + 1)
+            if j < n_free:
+                hi = max(hi, j + 1)
+        if hi < lo:
+            lo = 0
+            hi = 0
+        out[b, 0] = lo
+        out[b, 1] = hi
+
+
 @njit(inline="always")
-def team_pairs(b, bounds, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, acc,
-               n_free, slots):  # fmt: skip
-    """Phase A of a team step for block b: zero its wall-grain accumulators (the free ones
-    were zeroed when they were summed), add its pair block's forces into ``acc[b]`` and
+def team_pairs(b, bounds, touch, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt,
+               acc, n_free, slots):  # fmt: skip
+    """Phase A of a team step for block b: zero its accumulator where its pairs write
+    (``touch[b]`` and the wall grains), add its pair block's forces into ``acc[b]`` and
     publish its overlap count in ``slots[b, 0]``."""
     out = acc[b]
+    for g in range(touch[b, 0], touch[b, 1]):
+        out[g, 0] = 0.0
+        out[g, 1] = 0.0
+        out[g, 2] = 0.0
     for g in range(n_free, pos.shape[0]):
         out[g, 0] = 0.0
         out[g, 1] = 0.0
@@ -576,10 +602,11 @@ def team_overlaps(slots, nb):
 
 
 @njit(inline="always")
-def team_integrate(g0, g1, acc, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext,
-                   disp, rp, dt, lo, hi):  # fmt: skip
-    """Phase B for free grains ``g0:g1``: sum (and zero) the blocks' accumulators in block
-    order, integrate; returns (max |disp|², grains outside (lo, hi))."""
+def team_integrate(g0, g1, acc, touch, pos, vel, omega, inv_mass, inv_inertia, force, torque,
+                   ext, disp, rp, dt, lo, hi):  # fmt: skip
+    """Phase B for free grains ``g0:g1``: sum the accumulators of the blocks whose pairs
+    reach the grain (in block order: the same bits as summing all, the others being zeros),
+    integrate; returns (max |disp|², grains outside (lo, hi))."""
     nb = acc.shape[0]
     length = rp[4]
     d2max = 0.0
@@ -589,12 +616,10 @@ def team_integrate(g0, g1, acc, pos, vel, omega, inv_mass, inv_inertia, force, t
         fy = 0.0
         tq = 0.0
         for u in range(nb):
-            fx += acc[u, g, 0]
-            fy += acc[u, g, 1]
-            tq += acc[u, g, 2]
-            acc[u, g, 0] = 0.0
-            acc[u, g, 1] = 0.0
-            acc[u, g, 2] = 0.0
+            if g >= touch[u, 0] and g < touch[u, 1]:
+                fx += acc[u, g, 0]
+                fy += acc[u, g, 1]
+                tq += acc[u, g, 2]
         force[g, 0] = fx
         force[g, 1] = fy
         torque[g] = tq
@@ -686,6 +711,7 @@ def _team_worker(
     acc,
     bounds,
     gbounds,
+    touch,
     sync,
     slots,
     result,
@@ -709,8 +735,8 @@ def _team_worker(
     where = -1
     for s in range(n_steps):
         y_top = wall[1]
-        team_pairs(b, bounds, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, acc,
-                   n_free, slots)  # fmt: skip
+        team_pairs(b, bounds, touch, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
+                   dt, acc, n_free, slots)  # fmt: skip
         generation += 1
         if not team.barrier(sync, b, nb, generation):
             status = TEAM_FAIL
@@ -723,8 +749,8 @@ def _team_worker(
         lo = rp[13]
         hi = y_top + rp[14]
         d2max, nbad = team_integrate(
-            gbounds[b], gbounds[b + 1], acc, pos, vel, omega, inv_mass, inv_inertia, force,
-            torque, ext, disp, rp, dt, lo, hi,
+            gbounds[b], gbounds[b + 1], acc, touch, pos, vel, omega, inv_mass, inv_inertia,
+            force, torque, ext, disp, rp, dt, lo, hi,
         )  # fmt: skip
         if b == 0:
             d2max = max(d2max, team_walls(acc, pos, vel, omega, disp, force, torque, rp, ip,
@@ -771,6 +797,7 @@ def advance_dry_team(
     acc,
     bounds,
     gbounds,
+    touch,
     sync,
     slots,
 ):
@@ -810,6 +837,7 @@ def advance_dry_team(
             acc,
             bounds,
             gbounds,
+            touch,
             sync,
             slots,
             result,
