@@ -421,6 +421,25 @@ def _x_stencil(fx, nx):
     return j0, j1, w
 
 
+@njit(inline="always")
+def _add_velocity(acc, k, row, c0, c1, w1, a0, a1, v):
+    """Add a grain's area-weighted velocity ``v`` and area to the (num, den) pairs of the
+    four cells (rows k, k + row; columns c0, c1 with weights 1 − w1, w1; row areas a0, a1)."""
+    w = a0 - a0 * w1
+    acc[k + 2 * c0] += w * v
+    acc[k + 2 * c0 + 1] += w
+    w = a0 * w1
+    acc[k + 2 * c1] += w * v
+    acc[k + 2 * c1 + 1] += w
+    k += row
+    w = a1 - a1 * w1
+    acc[k + 2 * c0] += w * v
+    acc[k + 2 * c0 + 1] += w
+    w = a1 * w1
+    acc[k + 2 * c1] += w * v
+    acc[k + 2 * c1 + 1] += w
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free, n_bottom, nx,
                    ny, inv_dx, inv_dy, y_bottom, velocity, mean, inv_dtf, length):  # fmt: skip
@@ -513,20 +532,7 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
             v_top = vy
         # u_x at (i, j + 1/2): x stencil shifted by half a cell, y stencil of the nodes
         s0, s1, wxs = _x_stencil(fx - 0.5, nx)
-        k = 2 * i0 * nx
-        w = a0 - a0 * wxs
-        ux[k + 2 * s0] += w * vx
-        ux[k + 2 * s0 + 1] += w
-        w = a0 * wxs
-        ux[k + 2 * s1] += w * vx
-        ux[k + 2 * s1 + 1] += w
-        k += 2 * nx
-        w = a1 - a1 * wxs
-        ux[k + 2 * s0] += w * vx
-        ux[k + 2 * s0 + 1] += w
-        w = a1 * wxs
-        ux[k + 2 * s1] += w * vx
-        ux[k + 2 * s1 + 1] += w
+        _add_velocity(ux, 2 * i0 * nx, 2 * nx, s0, s1, wxs, a0, a1, vx)
         # u_y at (i + 1/2, j): node x stencil, y stencil shifted by half a cell (padded rows)
         fys = fy + 0.5  # = (fy − 1/2) + 1, the padded row coordinate, in [0.5, ny − 0.5]
         r0 = int(fys)
@@ -534,21 +540,7 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
         r0 = 0 if r0 < 0 else r0  # NaN
         wys = fys - r0
         b1 = a * wys
-        b0 = a - b1
-        k = 2 * r0 * nx
-        w = b0 - b0 * wx
-        uy[k + 2 * j0] += w * vy
-        uy[k + 2 * j0 + 1] += w
-        w = b0 * wx
-        uy[k + 2 * j1] += w * vy
-        uy[k + 2 * j1 + 1] += w
-        k += 2 * nx
-        w = b1 - b1 * wx
-        uy[k + 2 * j0] += w * vy
-        uy[k + 2 * j0 + 1] += w
-        w = b1 * wx
-        uy[k + 2 * j1] += w * vy
-        uy[k + 2 * j1 + 1] += w
+        _add_velocity(uy, 2 * r0 * nx, 2 * nx, j0, j1, wx, a - b1, b1, vy)
     return v_bottom, v_top
 
 
