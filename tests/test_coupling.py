@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import poregrain as pg
+from threads import advance_with_threads, needs_threads
 
 
 @pytest.fixture(scope="module")
@@ -86,14 +87,7 @@ def test_short_coupled_shear_runs(tmp_path, walls):
         assert ts["pressure_mean"][-1] < 0
 
 
-needs_threads = pytest.mark.skipif(
-    __import__("numba").get_num_threads() < 2, reason="the team kernel needs 2 threads"
-)
-
-
 def _coupled_run(layer, parallel, use_team=True, substeps=1, threads=None, steps=2500):
-    import numba
-
     state, box, _ = layer
     fluid = pg.PoreFluid(
         permeability_prefactor=4.6e-13, bottom=pg.Drained(), top=pg.Undrained(), substeps=substeps
@@ -103,12 +97,7 @@ def _coupled_run(layer, parallel, use_team=True, substeps=1, threads=None, steps
         parallel=parallel,
     )  # fmt: skip
     model.use_team = use_team
-    before = numba.get_num_threads()
-    numba.set_num_threads(threads or before)
-    try:
-        model.advance(steps, model.stable_dt())
-    finally:
-        numba.set_num_threads(before)
+    advance_with_threads(model, steps, threads)
     return model
 
 
@@ -160,16 +149,9 @@ def test_parallel_coupled_restart_is_bit_identical(layer36):
 def test_switching_between_team_and_two_region_kernels_keeps_the_forces(layer36):
     """A run that goes from the one-region to the two-region kernels (threads taken away)
     continues as if it had used the two-region kernels throughout (to round-off)."""
-    import numba
-
     steps = 400
     ref = _coupled_run(layer36, True, use_team=False, steps=steps)
     mixed = _coupled_run(layer36, True, steps=steps // 2)
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        mixed.advance(steps - steps // 2, mixed.stable_dt())
-    finally:
-        numba.set_num_threads(before)
+    advance_with_threads(mixed, steps - steps // 2, threads=1)
     assert np.abs(mixed.state.position - ref.state.position).max() < 1e-12
     assert abs(mixed.wall[5] - ref.wall[5]) < 1e-6 * abs(ref.wall[5])

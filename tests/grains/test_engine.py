@@ -12,6 +12,7 @@ from poregrain.grains.packing import grain_diameters
 from poregrain.grains.preparation import prepare_layer
 from poregrain.model import Model
 from poregrain.walls import ShearWalls
+from threads import advance_with_threads, needs_threads
 
 
 def gas(n=200, seed=3, speed=1.0):
@@ -97,23 +98,11 @@ def test_bad_parameters_name_the_field():
         prepare_layer(24, 0, use_cache=False)
 
 
-needs_threads = pytest.mark.skipif(
-    __import__("numba").get_num_threads() < 2, reason="the team kernel needs 2 threads"
-)
-
-
 def _sheared(packed, use_team, steps=3000, threads=None):
-    import numba
-
     state, box, _ = packed
     model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.76), parallel=True)
     model.use_team = use_team
-    before = numba.get_num_threads()
-    numba.set_num_threads(threads or before)
-    try:
-        model.advance(steps, model.stable_dt())
-    finally:
-        numba.set_num_threads(before)
+    advance_with_threads(model, steps, threads)
     return model
 
 

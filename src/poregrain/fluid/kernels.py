@@ -213,17 +213,24 @@ def node_weights(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
 
 
 @njit(inline="always")
-def grain_cell(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
-    """`node_weights` as flat node indices: (k00, k01, k10, k11, wx, wy), ``k_ab`` the index
-    ``i·nx + j`` (uint64, never outside the grid) of node (i0 + a, j0 + b)."""
-    fx = x * inv_dx
+def _x_stencil(fx, nx):
+    """Periodic linear stencil at fractional column ``fx``: (j0, j1, w1)."""
     fl = np.floor(fx)
-    wx = fx - fl
+    w = fx - fl
     j0 = int(fl)
     j0 = j0 - nx if j0 >= nx else j0
     j0 = j0 + nx if j0 < 0 else j0
     j0 = j0 if (j0 >= 0 and j0 < nx) else 0  # NaN (or beyond one period)
-    d1 = 1 if j0 < nx - 1 else 1 - nx
+    j1 = j0 + 1 if j0 < nx - 1 else 0
+    return j0, j1, w
+
+
+@njit(inline="always")
+def grain_cell(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
+    """`node_weights` as flat node indices: (k00, k01, k10, k11, wx, wy), ``k_ab`` the index
+    ``i·nx + j`` (uint64, never outside the grid) of node (i0 + a, j0 + b)."""
+    j0, j1, wx = _x_stencil(x * inv_dx, nx)
+    d1 = j1 - j0
     fy = (y - y_bottom) * inv_dy
     if fy < 0.0:
         fy = 0.0
@@ -406,19 +413,6 @@ def solid_velocity(
             if i < ny - 1:
                 uy_num[i, j] = uy_num[i, j] / uy_den[i, j] if uy_den[i, j] > 0.0 else 0.0
     return v_bottom, v_top
-
-
-@njit(inline="always")
-def _x_stencil(fx, nx):
-    """Periodic linear stencil at fractional column ``fx``: (j0, j1, w1)."""
-    fl = np.floor(fx)
-    w = fx - fl
-    j0 = int(fl)
-    j0 = j0 - nx if j0 >= nx else j0
-    j0 = j0 + nx if j0 < 0 else j0
-    j0 = j0 if (j0 >= 0 and j0 < nx) else 0  # NaN (or beyond one period)
-    j1 = j0 + 1 if j0 < nx - 1 else 0
-    return j0, j1, w
 
 
 @njit(inline="always")
