@@ -367,10 +367,11 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
             Field(
                 "substeps",
                 int,
-                1,
-                "solve the fluid every k grain steps (forces held between solves; changes "
-                "the dynamics, see docs/physics.md)",
-                minimum=1,
+                0,
+                "solve the fluid every k grain steps (forces extrapolated between solves; "
+                "1 = every step, the paper's scheme; see docs/physics.md)",
+                minimum=0,
+                note="0 = automatic from the fluid's stiffness and dt, at most 8",
             ),
             Field("bottom", str, "drained", "bottom boundary condition", choices=_BOUNDARY),
             Field("top", str, "drained", "top boundary condition", choices=_BOUNDARY),

@@ -20,6 +20,7 @@ from numba import njit, prange
 
 from .fluid import kernels as fk
 from .fluid.field import FluidField
+from .fluid.pore_fluid import auto_substeps
 from .grains import engine, team
 from .grains.engine import OK
 
@@ -32,6 +33,7 @@ def advance_coupled(
     vel,
     omega,
     ref,
+    held,
     radius,
     volume,
     inv_mass,
@@ -86,6 +88,7 @@ def advance_coupled(
             pos,
             vel,
             ref,
+            held,
             radius,
             volume,
             n_free,
@@ -116,6 +119,7 @@ def advance_coupled_parallel(
     vel,
     omega,
     ref,
+    held,
     radius,
     volume,
     inv_mass,
@@ -184,6 +188,7 @@ def advance_coupled_parallel(
             pos,
             vel,
             ref,
+            held,
             radius,
             volume,
             n_free,
@@ -222,6 +227,10 @@ class CoupledFluid:
         self._deposits = None  # per-thread deposit copies of the team kernel
         self._split_key = None
         self._split = None
+        #: grain steps per fluid solve in use (``params.substeps``, or chosen by
+        #: `resolve_substeps` when that is 0 = automatic)
+        self.substeps = max(params.substeps, 1)
+        self._auto_dt = None
 
     def initialize(self, model) -> None:
         s = model.state
@@ -230,7 +239,39 @@ class CoupledFluid:
         )
         self._refresh_forces(model)  # held until the first solve (sub-steps)
 
+    def resolve_substeps(self, model, dt: float) -> int:
+        """The grain steps per fluid solve for time step ``dt`` [s]: ``params.substeps`` if
+        set (>= 1); if 0 (automatic), :func:`poregrain.fluid.pore_fluid.auto_substeps` from
+        the fluid's compressibility, the grains' density, the layer's grid porosity and the
+        grid spacing (1 in prescribed mode: no force acts back on the grains)."""
+        p = self.params
+        if p.substeps >= 1:
+            return p.substeps
+        if p.mode != "coupled":
+            return 1
+        s = model.state
+        nf = s.n_free
+        density = float(np.mean(1.0 / (s.inv_mass[:nf] * s.volume[:nf]))) if nf else 0.0
+        f = self.field
+        spacing = min(f.dx, f.dy(float(model.wall[0]), float(model.wall[1])))
+        porosity = self.field.diagnostics()["porosity_mean"]
+        if not (density > 0.0 and np.isfinite(porosity)):
+            return 1
+        return auto_substeps(p.compressibility, density, porosity, spacing, dt)
+
+    def _apply_substeps(self, model, dt: float) -> None:
+        # (automatic: chosen once per time step value, switched only at a solve boundary)
+        if self.params.substeps >= 1 or dt == self._auto_dt:
+            return
+        f = self.field
+        if f.work[fk.W_COUNTER] != 0.0:
+            return
+        self._auto_dt = dt
+        self.substeps = self.resolve_substeps(model, dt)
+        f.iparams[fk.IP_SUBSTEPS] = self.substeps
+
     def advance(self, model, n_steps: int, dt: float) -> int:
+        self._apply_substeps(model, dt)
         s = model.state
         p = model.pairs
         f = self.field
@@ -239,6 +280,7 @@ class CoupledFluid:
             s.velocity,
             s.omega,
             f.reference,
+            f.held,
             s.radius,
             s.volume,
             s.inv_mass,
@@ -295,19 +337,22 @@ class CoupledFluid:
         return k
 
     #: Block 0 of the coupled team also solves the grid while the others compute contacts,
-    #: so it takes fewer pairs: (nb − 1)/nb of this many per grid node (measured best here
-    #: among 0–5: ≈ 4 % faster than an even split); free grains are split evenly.
+    #: so it takes fewer pairs: (nb − 1)/nb of this many per grid node and solve step, over
+    #: the k steps of a solve interval (measured best at k = 1 among 0–5: ≈ 4 % faster than
+    #: an even split); free grains are split evenly.
     SOLVE_PAIRS_PER_NODE = 2.0
 
     def _team_split(self, model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pair ranges, free-grain ranges and the grains each pair block reaches, of the
         coupled team's blocks: a fixed function of the pair list and the grid, so runs stay
         deterministic."""
-        key = (model.pairs.builds, model.pairs.m)
+        key = (model.pairs.builds, model.pairs.m, int(self.field.iparams[fk.IP_SUBSTEPS]))
         if self._split_key != key:
             nb = model.block_acc.shape[0]
             m = model.pairs.m
-            solve = self.SOLVE_PAIRS_PER_NODE * self.field.nx * self.field.ny
+            # (the grid is solved every k-th step: its share of a step is 1/k)
+            k = int(self.field.iparams[fk.IP_SUBSTEPS])
+            solve = self.SOLVE_PAIRS_PER_NODE * self.field.nx * self.field.ny / k
             first = max(m / nb - solve * (nb - 1) / nb, 0.25 * m / nb)
             cuts = np.concatenate(([0.0], first + (m - first) * np.arange(nb) / max(nb - 1, 1)))
             pairs = np.round(cuts).astype(np.int64)
@@ -339,6 +384,8 @@ class CoupledFluid:
         model.wall[9] = 0.0
         f.work[fk.W_FORCE_BOTTOM] = 0.0
         f.work[fk.W_FORCE_TOP] = 0.0
+        f.work[fk.W_RATE_BOTTOM] = 0.0
+        f.work[fk.W_RATE_TOP] = 0.0
         if f.iparams[fk.IP_MODE] == fk.MODE_COUPLED:
             gx = fk._node_block(f.work, 0, f.nx, f.ny)
             gy = fk._node_block(f.work, 1, f.nx, f.ny)
@@ -348,6 +395,10 @@ class CoupledFluid:
             model.wall[9] = fb
             f.work[fk.W_FORCE_BOTTOM] = fb
             f.work[fk.W_FORCE_TOP] = ft
+        if f.held.shape[1] != s.n:
+            f.held = np.zeros((2, s.n, 2))
+        f.held[0] = model.ext  # the line of the extrapolation starts here, flat
+        f.held[1] = 0.0
 
     # ------------------------------------------------------------ measurements
     def diagnostics(self) -> dict[str, float]:
@@ -402,13 +453,20 @@ class CoupledFluid:
         out["bottom"] = {"type": type(self.params.bottom).__name__, **asdict(self.params.bottom)}
         out["top"] = {"type": type(self.params.top).__name__, **asdict(self.params.top)}
         out["grid"] = {"nx": self.field.nx, "ny": self.field.ny, "dx": self.field.dx}
+        out["substeps_used"] = int(self.field.iparams[fk.IP_SUBSTEPS])
         return out
 
     def get_state(self) -> dict:
-        return self.field.get_state()
+        out = self.field.get_state()
+        # the time step the automatic sub-steps were chosen for (nan: not chosen yet)
+        out["auto_dt"] = np.nan if self._auto_dt is None else float(self._auto_dt)
+        return out
 
     def set_state(self, state: dict) -> None:
-        self.field.set_state(state)
+        self.field.set_state(state)  # (its iparams carry the sub-steps in use)
+        self.substeps = int(self.field.iparams[fk.IP_SUBSTEPS])
+        dt = float(state.get("auto_dt", np.nan))
+        self._auto_dt = None if not np.isfinite(dt) else dt
 
 
 # ---------------------------------------------------------------------------------------------
@@ -465,6 +523,7 @@ def _coupled_worker(
     vel,
     omega,
     ref,
+    held,
     radius,
     volume,
     inv_mass,
@@ -500,9 +559,10 @@ def _coupled_worker(
 
     Per step: (A) block 0 solves the fluid if the last step deposited (sum of the blocks'
     deposit copies, `kernels.fluid_grid`), every block its pair forces; barrier; (B) every
-    block gathers the fluid force −V g of its free grains (if a solve just happened) and
-    integrates them, block 0 also the walls; on a solve step every block deposits its grains
-    into its own copy ``dep[b]``; barrier; every block takes the same stop decision. The top
+    block gathers the fluid force −V g of its free grains (if a solve just happened; else,
+    sub-stepping, extrapolates them by one step) and integrates them, block 0 also the
+    walls; on a solve step every block deposits its grains into its own copy ``dep[b]``;
+    barrier; every block takes the same stop decision. The top
     wall's new height, which the deposit's grid needs, is evaluated by every block from the
     same sums (the same arithmetic as the walls' own update). After the last step block 0
     completes a pending solve and gathers all forces, so the state is that of the serial
@@ -540,6 +600,7 @@ def _coupled_worker(
     where = -1
     pending = False  # deposits made, fluid not solved yet
     fresh = False  # fluid solved, forces not gathered yet
+    between = False  # a step without a solve: forces to extrapolate by one step
     dt_f = 0.0
     vb = 0.0
     vt = 0.0
@@ -556,6 +617,10 @@ def _coupled_worker(
                                        y_bottom, y_top, thickness, dt_f)  # fmt: skip
                 wall[8] = ft
                 wall[9] = fb
+        elif substeps > 1 and b == 0:  # between solves: the extrapolated wall forces
+            fb, ft = fk.wall_forces_between(work)
+            wall[8] = ft
+            wall[9] = fb
         engine.team_pairs(b, bounds, touch, pos, vel, omega, pair_i, pair_j, spring, pconst, rp,
                           ip, dt, acc, n_free, slots)  # fmt: skip
         generation += 1
@@ -575,10 +640,16 @@ def _coupled_worker(
                 fk.gather_range(g0, g1, ext, fk._flat_block(work, fk.B_GX, nx, ny),
                                 fk._flat_block(work, fk.B_GY, nx, ny), pos, volume, nx, ny,
                                 nx / length, (ny - 1) / (y_top - y_bottom), y_bottom)  # fmt: skip
+                if substeps > 1:
+                    fk.rate_range(g0, g1, ext, held, 1.0 / substeps)
             else:
                 for g in range(g0, g1):
                     ext[g, 0] = 0.0
                     ext[g, 1] = 0.0
+        elif between:
+            between = False
+            if coupled:
+                fk.extrapolate_range(g0, g1, ext, held)
         # the top wall's contact force and new height, as the walls' own update computes them
         fyt = engine.team_top_contact_force(acc, n_wall0, n)
         y_top_new = y_top + engine.top_wall_velocity(v_top_old, wall[8], rp, ip, dt, fyt) * dt
@@ -614,6 +685,7 @@ def _coupled_worker(
                                           (ny - 1) / (wall[1] - y_bottom), y_bottom, velocity,
                                           mean, 1.0 / dt_f, length)  # fmt: skip
         pending = deposit
+        between = substeps > 1 and not deposit  # extrapolate the forces at the next step
         slots[b, 1] = d2max
         slots[b, 2] = nbad
         generation += 1
@@ -641,8 +713,16 @@ def _coupled_worker(
                                      fk._flat_block(work, fk.B_GY, nx, ny), pos, volume, n_free,
                                      nx, ny, nx / length, (ny - 1) / (y_top - wall[0]),
                                      wall[0])  # fmt: skip
+                    if substeps > 1:
+                        fk.rate_range(0, n_free, ext, held, 1.0 / substeps)
                 else:
                     ext[:, :] = 0.0
+            elif between:
+                if coupled:
+                    fk.extrapolate_range(0, n_free, ext, held)
+                fb, ft = fk.wall_forces_between(work)
+                wall[8] = ft
+                wall[9] = fb
         result[0] = done
         result[1] = status
         result[2] = where
@@ -656,6 +736,7 @@ def advance_coupled_team(
     vel,
     omega,
     ref,
+    held,
     radius,
     volume,
     inv_mass,
@@ -705,6 +786,7 @@ def advance_coupled_team(
             vel,
             omega,
             ref,
+            held,
             radius,
             volume,
             inv_mass,

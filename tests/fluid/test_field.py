@@ -232,8 +232,9 @@ def test_fluid_step_callable_from_compiled_loop_and_packing():
                     n_bottom, Lx, yb, yt, h, dt, force):  # fmt: skip
         fb = 0.0
         for _ in range(n):
-            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos, vel, pos, radius, volume,
-                                  n_free, n_bottom, Lx, yb, yt, h, dt, force)  # fmt: skip
+            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos, vel, pos,
+                                  np.zeros((2, len(pos), 2)), radius, volume, n_free, n_bottom, Lx,
+                                  yb, yt, h, dt, force)  # fmt: skip
         return fb
 
     lat = make_lattice()

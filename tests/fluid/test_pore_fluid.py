@@ -22,7 +22,7 @@ def test_defaults_table1():
         ({"grid_spacing": 0}, "fluid.grid_spacing = 0"),
         ({"forcing": "magic"}, "fluid.forcing = 'magic'"),
         ({"mode": "loose"}, "fluid.mode = 'loose'"),
-        ({"substeps": 0}, "fluid.substeps = 0"),
+        ({"substeps": -1}, "fluid.substeps = -1"),
         ({"substeps": 1.5}, "fluid.substeps = 1.5"),
         ({"bottom": "drained"}, "fluid.bottom = 'drained'"),
         ({"permeability_floor": 1e-9, "permeability_cap": 1e-10}, "fluid.permeability_floor"),

@@ -47,16 +47,16 @@ def synthetic_layer(n_free=1680, nx=12, ny=35, seed=0):
 
 
 @njit(cache=True)
-def _loop(n, P, phi, phi_prev, work, ip, rp, pos_a, pos_b, vel, ref, radius, volume, n_free,
-          n_bottom, Lx, yb, yt_a, yt_b, h, dt, force):  # fmt: skip
+def _loop(n, P, phi, phi_prev, work, ip, rp, pos_a, pos_b, vel, ref, held, radius, volume,
+          n_free, n_bottom, Lx, yb, yt_a, yt_b, h, dt, force):  # fmt: skip
     fb = 0.0
     for s in range(n):
         if s % 2 == 0:
-            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos_a, vel, ref, radius, volume,
-                                  n_free, n_bottom, Lx, yb, yt_a, h, dt, force)  # fmt: skip
+            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos_a, vel, ref, held, radius,
+                                  volume, n_free, n_bottom, Lx, yb, yt_a, h, dt, force)  # fmt: skip
         else:
-            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos_b, vel, ref, radius, volume,
-                                  n_free, n_bottom, Lx, yb, yt_b, h, dt, force)  # fmt: skip
+            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos_b, vel, ref, held, radius,
+                                  volume, n_free, n_bottom, Lx, yb, yt_b, h, dt, force)  # fmt: skip
     return fb
 
 
@@ -83,9 +83,10 @@ def time_fluid_step(n_free=1680, nx=12, ny=35, repeats=7, calls=2000, fluid=None
     force = np.zeros_like(pos_a)
     K.fluid_init(P, phi, phi_prev, work, ip, rp, pos_a, lay["radius"], lay["n_free"],
                  lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a)  # fmt: skip
-    args = (P, phi, phi_prev, work, ip, rp, pos_a, pos_b, lay["vel"], pos_a.copy(), lay["radius"],
-            lay["volume"], lay["n_free"], lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a,
-            yt_b, lay["thickness"], 1e-7, force)  # fmt: skip
+    args = (P, phi, phi_prev, work, ip, rp, pos_a, pos_b, lay["vel"], pos_a.copy(),
+            np.zeros((2, len(pos_a), 2)), lay["radius"], lay["volume"], lay["n_free"],
+            lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a, yt_b, lay["thickness"], 1e-7,
+            force)  # fmt: skip
     _loop(2, *args)
     best = np.inf
     for _ in range(repeats):

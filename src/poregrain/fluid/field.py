@@ -50,7 +50,7 @@ def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.
         else K.FORCING_VELOCITY_DIVERGENCE
     )
     ip[K.IP_MODE] = K.MODE_COUPLED if fluid.mode == "coupled" else K.MODE_PRESCRIBED
-    ip[K.IP_SUBSTEPS] = fluid.substeps
+    ip[K.IP_SUBSTEPS] = max(fluid.substeps, 1)  # 0 (automatic) is resolved by the model
     ip[K.IP_HOLD] = 0
     ip[K.IP_USE_FLOOR] = fluid.permeability_floor is not None
     ip[K.IP_USE_CAP] = fluid.permeability_cap is not None
@@ -110,6 +110,9 @@ class FluidField:
         #: grain positions at the last solve (N, 2) [m]: with sub-steps, u_s is the mean
         #: velocity since then (set by `initialize`)
         self.reference = np.zeros((0, 2))
+        #: (2, N, 2): each grain's fluid force at the last solve and its change per grain step
+        #: [N] (sub-stepping extrapolates the forces between solves; set by `initialize`)
+        self.held = np.zeros((2, 0, 2))
         self._force = None
 
     # ---------------------------------------------------------------- geometry
@@ -150,6 +153,7 @@ class FluidField:
         """Compute Φ from the grains and set Φ_prev = Φ (calls `kernels.fluid_init`); the
         grain positions become the reference of the first sub-step interval."""
         self.reference = np.array(position, dtype=np.float64, order="C", copy=True)
+        self.held = np.zeros((2, len(self.reference), 2))
         if y_bottom is not None:
             self.y_bottom = float(y_bottom)
         if y_top is not None:
@@ -213,6 +217,7 @@ class FluidField:
             position,
             velocity,
             self._reference_for(position),
+            self.held,
             radius,
             volume,
             int(n_free),
@@ -229,6 +234,7 @@ class FluidField:
     def _reference_for(self, position) -> np.ndarray:
         if self.reference.shape != np.shape(position):
             self.reference = np.array(position, dtype=np.float64, order="C", copy=True)
+            self.held = np.zeros((2, len(self.reference), 2))
         return self.reference
 
     # ---------------------------------------------------------------- imposed pressure
@@ -277,6 +283,7 @@ class FluidField:
             "porosity_prev": self.porosity_prev.copy(),
             "work": self.work.copy(),
             "reference": self.reference.copy(),
+            "held": self.held.copy(),
             "iparams": self.iparams.copy(),
             "y_bottom": self.y_bottom,
             "y_top": self.y_top,
@@ -297,6 +304,10 @@ class FluidField:
             arr[...] = src
         if "reference" in state:  # (absent in states written before sub-stepping used it)
             self.reference = np.array(state["reference"], dtype=np.float64, order="C")
+        if "held" in state:  # (absent in states written before the forces were extrapolated)
+            self.held = np.array(state["held"], dtype=np.float64, order="C")
+        else:
+            self.held = np.zeros((2, len(self.reference), 2))
         self.y_bottom = float(state["y_bottom"])
         self.y_top = float(state["y_top"])
 

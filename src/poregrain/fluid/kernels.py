@@ -87,7 +87,9 @@ W_ELAPSED = 1  # time since the last fluid solve [s]
 W_MEAN_DPHIDT = 2  # area-weighted mean dΦ/dt over the last solve interval [1/s]
 W_N_SOLVES = 3  # number of fluid solves so far
 W_FORCE_BOTTOM = 4  # fluid force on the bottom wall along +y at the last solve [N] (held)
-W_FORCE_TOP = 5  # fluid force on the top wall along +y at the last solve [N] (held)
+W_FORCE_TOP = 5  # fluid force on the top wall along +y at the last solve [N]
+W_RATE_BOTTOM = 6  # its change per grain step, extrapolated between solves [N]
+W_RATE_TOP = 7
 W_HEADER = 8
 #: Node blocks: 0 gx, 1 gy (the cached ∇P/(1−Φ), state), 2 perm, 3 div / x-face
 #: transmissibilities, 4 ux_num / y-face transmissibilities, 5 ux_den / elimination factors,
@@ -1027,6 +1029,39 @@ def _refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top):
                    (ny - 1) / (y_top - y_bottom))  # fmt: skip
 
 
+@njit(inline="always")
+def extrapolate_range(lo, hi, force_out, held):
+    """Between solves: advance the fluid forces of grains ``lo:hi`` by one grain step along
+    their line through the last two solves (``held[1]``, the change per step [N]). Flat
+    loop: ``force_out`` and ``held`` are C-contiguous."""
+    f = force_out.reshape(force_out.size)
+    r = held[1].reshape(force_out.size)
+    for i in range(2 * lo, 2 * hi):
+        f[i] += r[i]
+
+
+@njit(inline="always")
+def rate_range(lo, hi, force_out, held, inv_k):
+    """After a solve: ``held[1] = (F_new − held[0])/k`` per grain step and ``held[0] =
+    F_new`` for grains ``lo:hi`` (``inv_k`` = 1/substeps)."""
+    f = force_out.reshape(force_out.size)
+    last = held[0].reshape(force_out.size)
+    r = held[1].reshape(force_out.size)
+    for i in range(2 * lo, 2 * hi):
+        v = f[i]
+        r[i] = (v - last[i]) * inv_k
+        last[i] = v
+
+
+@njit(inline="always")
+def wall_forces_between(work):
+    """The walls' fluid forces (bottom, top) [N] ``W_COUNTER`` grain steps after the last
+    solve, on the line through the last two solves."""
+    c = work[W_COUNTER]
+    return (work[W_FORCE_BOTTOM] + c * work[W_RATE_BOTTOM],
+            work[W_FORCE_TOP] + c * work[W_RATE_TOP])  # fmt: skip
+
+
 @njit(cache=True)
 def fluid_init(
     P, phi, phi_prev, work, iparams, rparams, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top
@@ -1061,6 +1096,7 @@ def fluid_step(
     pos,
     vel,
     ref,
+    held,
     radius,
     volume,
     n_free,
@@ -1082,21 +1118,24 @@ def fluid_step(
     ``ref``); Φ, the forcing (Eq. 15: −Δt_f ∇·u_s/(βΦ); Eq. 18: the exact log-odds
     increment of Φ over the interval), backward-Euler x then y sweeps (Eq. 15's diffusion,
     Carman–Kozeny Eq. 24), g = ∇P/(1−Φ) on the nodes, and the fluid force −V_i g on each
-    grain at its current position (Eq. 8). Between solves the forces are held: ``force_out``
-    is left as it is and the wall forces of the last solve are returned.
+    grain at its current position (Eq. 8). Between solves the fluid forces on grains and walls
+    are extrapolated linearly from the last two solves (``held``; a held, constant force lags
+    the grain motion and pumps energy into the packing where the fluid is stiff:
+    docs/physics.md, "Sub-stepping the fluid").
 
     Args:
         P, phi, phi_prev: (ny, nx) pressure [Pa], porosity [-], porosity at the last solve.
         work: float64 scratch/state, `work_size(nx, ny)` long.
         iparams, rparams: packed parameters (``IP_*``, ``RP_*``).
         pos, vel: (N, 2) grain positions [m], velocities [m/s]; ``ref`` (N, 2) positions at
-            the last solve [m] (used and updated when sub-stepping); radius, volume (N,)
-            [m], [m³].
+            the last solve [m] (used and updated when sub-stepping); ``held`` (2, N, 2): the
+            fluid force of the last solve [N] and its change per grain step [N] (used and
+            updated when sub-stepping); radius, volume (N,) [m], [m³].
         n_free, n_bottom: number of free grains and of bottom wall grains.
         Lx: periodic length [m]; y_bottom, y_top: wall lines [m]; thickness: h [m].
         dt: grain time step [s].
         force_out: (N, 2) fluid force on every grain [N] (zero for wall grains and in
-            prescribed mode), written on solve steps.
+            prescribed mode), written on solve steps and advanced between them.
 
     Returns:
         (f_bottom_y, f_top_y): fluid forces on the bottom and top walls along +y [N].
@@ -1105,7 +1144,9 @@ def fluid_step(
     work[W_ELAPSED] += dt
     substeps = iparams[IP_SUBSTEPS]
     if work[W_COUNTER] < substeps:
-        return work[W_FORCE_BOTTOM], work[W_FORCE_TOP]
+        if iparams[IP_MODE] != MODE_PRESCRIBED:
+            extrapolate_range(0, n_free, force_out, held)
+        return wall_forces_between(work)
     dt_f = work[W_ELAPSED]
     work[W_COUNTER] = 0.0
     work[W_ELAPSED] = 0.0
@@ -1127,6 +1168,8 @@ def fluid_step(
     else:
         gather_forces(force_out, _flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
                       pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom)  # fmt: skip
+        if substeps > 1:
+            rate_range(0, n_free, force_out, held, 1.0 / substeps)
     return fb, ft
 
 
@@ -1143,7 +1186,8 @@ def fluid_grid(P, phi, phi_prev, work, iparams, rparams, v_bottom, v_top, Lx, y_
     areas in the work array's solid block and wall lines, velocity sums in its velocity
     blocks, wall velocities ``v_bottom``, ``v_top`` [m/s]): ∇·u_s, Φ, forcing, k(Φ), the ADI
     sweeps, g = ∇P/(1−Φ) on the nodes; returns the fluid forces on the walls (also stored,
-    held until the next solve; 0 in prescribed mode)."""
+    with their change per grain step since the last solve, for the extrapolation between
+    solves; 0 in prescribed mode)."""
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
     n = nx * ny
@@ -1187,6 +1231,14 @@ def fluid_grid(P, phi, phi_prev, work, iparams, rparams, v_bottom, v_top, Lx, y_
     ft = 0.0
     if iparams[IP_MODE] != MODE_PRESCRIBED:
         fb, ft = wall_fluid_forces(P, Lx, thickness)
+    substeps = iparams[IP_SUBSTEPS]
+    rb = 0.0
+    rt = 0.0
+    if substeps > 1:  # change per grain step, for the extrapolation until the next solve
+        rb = (fb - work[W_FORCE_BOTTOM]) / substeps
+        rt = (ft - work[W_FORCE_TOP]) / substeps
+    work[W_RATE_BOTTOM] = rb
+    work[W_RATE_TOP] = rt
     work[W_FORCE_BOTTOM] = fb
     work[W_FORCE_TOP] = ft
     return fb, ft

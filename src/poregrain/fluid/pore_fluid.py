@@ -26,6 +26,48 @@ from poregrain.fluid.boundary_conditions import (
 FORCINGS = ("porosity_rate", "velocity_divergence")
 MODES = ("coupled", "prescribed")
 
+#: Automatic sub-stepping (``substeps = 0``): the largest k with k·ω_f·Δt <= this phase,
+#: ω_f = 1/(h √(ρ_s β Φ(1−Φ))) the grid-scale frequency of grains on the fluid's spring
+#: (h the smaller grid spacing). Measured (docs/physics.md, "Sub-stepping the fluid"): at
+#: k·ω_f·Δt <= 0.6 a locally undrained layer's P̄ response to a kick stays within 2 % of the
+#: k = 1 response (0.17 % at 0.30, 1.7 % at 0.60, 16 % at 0.75, unstable at 1.05).
+AUTO_SUBSTEPS_PHASE = 0.6
+#: ... and never more than this many grain steps per solve.
+AUTO_SUBSTEPS_MAX = 8
+#: The porosity of the criterion is the layer's, but at most this (denser is stiffer; a
+#: dilute layer may compact later).
+AUTO_SUBSTEPS_POROSITY = 0.2
+
+
+def fluid_frequency(compressibility: float, grain_density: float, porosity: float,
+                    spacing: float) -> float:  # fmt: skip
+    """ω_f = 1/(h √(ρ_s β Φ(1−Φ))) [1/s]: the grid-scale angular frequency of grains held by
+    the locally undrained pore fluid (h = ``spacing`` [m], the smaller grid spacing; Φ is
+    capped at `AUTO_SUBSTEPS_POROSITY`).
+
+    >>> f"{fluid_frequency(4.5e-10, 2640.0, 0.1773, 1.984e-3):.4g}"
+    '1.211e+06'
+    """
+    phi = min(float(porosity), AUTO_SUBSTEPS_POROSITY)
+    phi = max(phi, 1e-3)
+    return 1.0 / (spacing * math.sqrt(grain_density * compressibility * phi * (1.0 - phi)))
+
+
+def auto_substeps(compressibility: float, grain_density: float, porosity: float, spacing: float,
+                  dt: float) -> int:  # fmt: skip
+    """The number of grain steps per fluid solve chosen by ``substeps = 0``: the largest
+    k <= `AUTO_SUBSTEPS_MAX` with k·ω_f·Δt <= `AUTO_SUBSTEPS_PHASE` (`fluid_frequency`),
+    at least 1.
+
+    >>> auto_substeps(4.5e-10, 2640.0, 0.1773, 1.984e-3, 1.234e-7)  # 24x36 layer, 2.4 MPa
+    4
+    >>> auto_substeps(4.5e-10, 2640.0, 0.1667, 1.984e-3, 8.409e-8)  # bench layer, 24 MPa
+    5
+    """
+    w = fluid_frequency(compressibility, grain_density, porosity, spacing)
+    k = int(AUTO_SUBSTEPS_PHASE / (w * dt))
+    return max(1, min(AUTO_SUBSTEPS_MAX, k))
+
 
 def _positive(name: str, value, unit: str) -> float:
     try:
@@ -59,10 +101,12 @@ class PoreFluid:
             measured: a loose undrained layer that dilates yet pressurizes).
         mode: ``"coupled"`` (two-way, default) or ``"prescribed"`` (infinitely stiff
             grains: the fluid responds to the grain motion, no force back; Goren et al. 2010).
-        substeps: solve the fluid every ``substeps`` grain steps [-], default 1 (the paper);
-            with k > 1 the forcing uses the whole interval (mean velocity from the
-            displacements) and the fluid forces are held between solves — cheaper, but it
-            changes the coupled dynamics (docs/physics.md, "Sub-stepping the fluid").
+        substeps: solve the fluid every ``substeps`` grain steps [-]; default 0 = automatic
+            (coupled mode: `auto_substeps` from the fluid's stiffness and the time step, at
+            most 8; prescribed mode: 1); 1 = every step (the paper's scheme). With k > 1 the
+            forcing uses the whole interval (mean velocity from the displacements) and the
+            fluid forces on grains and walls are extrapolated linearly from the last two
+            solves (docs/physics.md, "Sub-stepping the fluid").
 
     >>> f"{PoreFluid().permeability(0.2):.4g}"  # Eq. 24 at Φ = 0.2 [m²]
     '1.972e-10'
@@ -83,7 +127,7 @@ class PoreFluid:
     permeability_cap: float | None = None
     forcing: str = "velocity_divergence"
     mode: str = "coupled"
-    substeps: int = 1
+    substeps: int = 0
 
     def __post_init__(self):
         for name, unit in (
@@ -122,9 +166,11 @@ class PoreFluid:
             isinstance(self.substeps, bool)
             or not isinstance(self.substeps, int | float)
             or self.substeps != int(self.substeps)
-            or self.substeps < 1
+            or self.substeps < 0
         ):
-            raise ValueError(f"fluid.substeps = {self.substeps!r}: must be an integer >= 1 [-]")
+            raise ValueError(
+                f"fluid.substeps = {self.substeps!r}: must be an integer >= 1, or 0 = automatic [-]"
+            )
         object.__setattr__(self, "substeps", int(self.substeps))
 
     def permeability(self, porosity: float) -> float:
