@@ -16,6 +16,9 @@ def test_bench_reports_the_documented_keys():
         "coupled_grain_steps_per_s_parallel",
         "coupled_over_dry",
         "coupled_over_dry_parallel",
+        "coupled_substeps",
+        "coupled_every_step_grain_steps_per_s",
+        "coupled_every_step_over_dry",
         "grains",
         "dt",
         "phases",
@@ -28,5 +31,6 @@ def test_bench_reports_the_documented_keys():
     assert all(v >= 0.0 for v in r["phase_us"].values())
     assert r["coupled_over_dry"] > 0 and r["dt"] > 0
     text = format_bench(r)
-    assert "coupled (serial)" in text and "parallel" in text
+    assert "coupled (serial)" in text and "parallel" in text and "every step" in text
+    assert 1 <= r["coupled_substeps"] <= 8
     assert json.loads(main_json(r))["grains"] == r["grains"]

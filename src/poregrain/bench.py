@@ -7,9 +7,11 @@ is that of steady shear, then timed:
 * ``grain_steps_per_s``: serial kernels (one core), fused ``Model.advance``;
 * ``grain_steps_per_s_parallel``: the multi-threaded kernels on all cores;
 * ``coupled_grain_steps_per_s`` (``_parallel``): the same with the pore fluid (default
-  `PoreFluid`: drained, k_c = 4.6e-11 m², Eq. 15 forcing, solved every step), serial and on
-  all cores, and ``coupled_over_dry`` (``_parallel``): the ratio of the coupled to the dry
-  step cost in the same mode;
+  `PoreFluid`: drained, k_c = 4.6e-11 m², Eq. 15 forcing, automatic sub-steps:
+  ``coupled_substeps`` grain steps per solve), serial and on all cores, and
+  ``coupled_over_dry`` (``_parallel``): the ratio of the coupled to the dry step cost in the
+  same mode; ``coupled_every_step_grain_steps_per_s`` and ``coupled_every_step_over_dry``:
+  serial, the fluid solved every grain step (``substeps = 1``, the paper's scheme);
 * ``phases``: shares of the serial step spent in neighbours (list rebuilds, amortised),
   forces (contacts), integration, walls (wall sums and top-wall motion), fluid (coupled
   case: the coupled minus the dry step) and output (one time-series row per default output
@@ -180,6 +182,12 @@ def run_bench(
         wet.advance(10, dt)
         wet.set_state(wet_snap)
         t_wet = _best(lambda: wet.advance(steps, dt), repeats)
+        substeps = wet.fluid.substeps
+        every = reference_model(fluid=PoreFluid(substeps=1), rows=rows)
+        every.set_state(wet_snap)
+        every.advance(10, dt)
+        every.set_state(wet_snap)
+        t_every = _best(lambda: every.advance(steps, dt), repeats)
     par = reference_model(parallel=True, rows=rows)
     t_par = timed(par)
     result = {
@@ -201,6 +209,9 @@ def run_bench(
 
         result["coupled_grain_steps_per_s"] = n * steps / t_wet
         result["coupled_over_dry"] = t_wet / serial
+        result["coupled_substeps"] = int(substeps)
+        result["coupled_every_step_grain_steps_per_s"] = n * steps / t_every
+        result["coupled_every_step_over_dry"] = t_every / serial
         phases["fluid"] = max(t_wet - serial, 0.0) / steps
         wet_par = reference_model(fluid=PoreFluid(), rows=rows, parallel=True)
         wet_par.set_state(wet_snap)
@@ -234,7 +245,13 @@ def format_bench(r: dict) -> str:
     if "coupled_grain_steps_per_s" in r:
         lines.append(
             f"  coupled (serial)     {r['coupled_grain_steps_per_s']:.3e} grain-steps/s "
-            f"(coupled/dry step cost x{r['coupled_over_dry']:.2f})"
+            f"(coupled/dry step cost x{r['coupled_over_dry']:.2f}; fluid solved every "
+            f"{r['coupled_substeps']} steps, automatic)"
+        )
+        lines.append(
+            f"  coupled, every step  {r['coupled_every_step_grain_steps_per_s']:.3e} "
+            f"grain-steps/s (coupled/dry step cost x{r['coupled_every_step_over_dry']:.2f}; "
+            "substeps = 1, the paper's scheme)"
         )
     if "coupled_grain_steps_per_s_parallel" in r:
         lines.append(
