@@ -259,19 +259,21 @@ class CoupledFluid:
             return 1
         return auto_substeps(p.compressibility, density, porosity, spacing, dt)
 
-    def _apply_substeps(self, model, dt: float) -> None:
-        # (automatic: chosen once per time step value, switched only at a solve boundary)
+    def use_time_step(self, model, dt: float) -> int:
+        """Choose the sub-steps for time step ``dt`` [s] (automatic: once per ``dt`` value, and
+        only at a solve boundary; `advance` calls it) and return the number in use."""
         if self.params.substeps >= 1 or dt == self._auto_dt:
-            return
+            return self.substeps
         f = self.field
         if f.work[fk.W_COUNTER] != 0.0:
-            return
+            return self.substeps
         self._auto_dt = dt
         self.substeps = self.resolve_substeps(model, dt)
         f.iparams[fk.IP_SUBSTEPS] = self.substeps
+        return self.substeps
 
     def advance(self, model, n_steps: int, dt: float) -> int:
-        self._apply_substeps(model, dt)
+        self.use_time_step(model, dt)
         s = model.state
         p = model.pairs
         f = self.field

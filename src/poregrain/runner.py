@@ -132,6 +132,14 @@ def build_model(
         f"dt = {dt:.3e} s ({'set' if run['dt'] else 'automatic'}, safety {run['dt_safety']}, "
         f"fastest contact period {step['period']:.3e} s)"
     )
+    if model.fluid is not None:
+        k = model.fluid.use_time_step(model, dt)
+        how = "automatic" if model.fluid.params.substeps == 0 else "set"
+        say(
+            f"pore fluid: {model.fluid.field.ny}x{model.fluid.field.nx} grid, solved every "
+            f"{k} grain step{'s' if k > 1 else ''} ({how}; fluid.substeps = 1 is the paper's "
+            "per-step coupling)"
+        )
     return model, info
 
 
