@@ -170,23 +170,26 @@ def run_bench(
         "walls": t_walls,
         "output": t_out,
     }
-    wet = wet_snap = t_wet = None
+    wet = t_wet = None
     if coupled:
         from .fluid.pore_fluid import PoreFluid
 
-        wet = reference_model(fluid=PoreFluid(), rows=rows)
-        wet_snap = dict(snap)
-        wet.advance(10, dt)
-        wet_snap.update({k2: v for k2, v in wet.get_state().items() if k2.startswith("fluid_")})
-        wet.set_state(wet_snap)
-        wet.advance(10, dt)
-        wet.set_state(wet_snap)
+        def wet_model(fluid, parallel=False):
+            # the dry warm-up state with this fluid's own state (its sub-steps chosen)
+            model = reference_model(fluid=fluid, rows=rows, parallel=parallel)
+            state = dict(snap)
+            model.advance(10, dt)
+            state.update({k2: v for k2, v in model.get_state().items() if k2.startswith("fluid_")})
+            model.set_state(state)
+            model.advance(10, dt)
+            model.set_state(state)
+            return model
+
+        wet = wet_model(PoreFluid())
         t_wet = _best(lambda: wet.advance(steps, dt), repeats)
         substeps = wet.fluid.substeps
-        every = reference_model(fluid=PoreFluid(substeps=1), rows=rows)
-        every.set_state(wet_snap)
-        every.advance(10, dt)
-        every.set_state(wet_snap)
+        every = wet_model(PoreFluid(substeps=1))
+        assert every.fluid.substeps == 1
         t_every = _best(lambda: every.advance(steps, dt), repeats)
     par = reference_model(parallel=True, rows=rows)
     t_par = timed(par)
@@ -213,10 +216,7 @@ def run_bench(
         result["coupled_every_step_grain_steps_per_s"] = n * steps / t_every
         result["coupled_every_step_over_dry"] = t_every / serial
         phases["fluid"] = max(t_wet - serial, 0.0) / steps
-        wet_par = reference_model(fluid=PoreFluid(), rows=rows, parallel=True)
-        wet_par.set_state(wet_snap)
-        wet_par.advance(10, dt)
-        wet_par.set_state(wet_snap)
+        wet_par = wet_model(PoreFluid(), parallel=True)
         t_wet_par = _best(lambda: wet_par.advance(steps, dt), repeats)
         result["coupled_grain_steps_per_s_parallel"] = n * steps / t_wet_par
         result["coupled_over_dry_parallel"] = t_wet_par / t_par

@@ -313,7 +313,7 @@ class CoupledFluid:
                 self._deposits = np.zeros(
                     (model.block_acc.shape[0], deposit_size(self.field.nx, self.field.ny))
                 )
-            pair_bounds, grain_bounds, touch = self._team_split(model)
+            pair_bounds, touch, even_bounds, even_touch, grain_bounds = self._team_split(model)
             k = advance_coupled_team(
                 n_steps,
                 dt,
@@ -322,6 +322,8 @@ class CoupledFluid:
                 pair_bounds,
                 grain_bounds,
                 touch,
+                even_bounds,
+                even_touch,
                 model.team_sync,
                 model.team_slots,
                 self._deposits,
@@ -339,31 +341,34 @@ class CoupledFluid:
         return k
 
     #: Block 0 of the coupled team also solves the grid while the others compute contacts,
-    #: so it takes fewer pairs: (nb − 1)/nb of this many per grid node and solve step, over
-    #: the k steps of a solve interval (measured best at k = 1 among 0–5: ≈ 4 % faster than
-    #: an even split); free grains are split evenly.
+    #: so on the steps that solve it takes fewer pairs: (nb − 1)/nb of this many per grid
+    #: node (measured best at substeps = 1 among 0–5: ≈ 4 % faster than an even split); on the
+    #: other steps of a sub-stepped run the pairs are split evenly; free grains always are.
     SOLVE_PAIRS_PER_NODE = 2.0
 
-    def _team_split(self, model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pair ranges, free-grain ranges and the grains each pair block reaches, of the
-        coupled team's blocks: a fixed function of the pair list and the grid, so runs stay
-        deterministic."""
-        key = (model.pairs.builds, model.pairs.m, int(self.field.iparams[fk.IP_SUBSTEPS]))
+    def _team_split(self, model) -> tuple[np.ndarray, ...]:
+        """Pair ranges and the grains each pair block reaches, for the steps that solve the
+        grid (block 0 lighter) and for the others (an even split), and the free-grain ranges
+        of the coupled team's blocks: a fixed function of the pair list and the grid, so runs
+        stay deterministic. (At substeps = 1 every step solves.)"""
+        key = (model.pairs.builds, model.pairs.m)
         if self._split_key != key:
             nb = model.block_acc.shape[0]
-            m = model.pairs.m
-            # (the grid is solved every k-th step: its share of a step is 1/k)
-            k = int(self.field.iparams[fk.IP_SUBSTEPS])
-            solve = self.SOLVE_PAIRS_PER_NODE * self.field.nx * self.field.ny / k
-            first = max(m / nb - solve * (nb - 1) / nb, 0.25 * m / nb)
-            cuts = np.concatenate(([0.0], first + (m - first) * np.arange(nb) / max(nb - 1, 1)))
-            pairs = np.round(cuts).astype(np.int64)
-            pairs[-1] = m
-            grains = np.linspace(0, model.state.n_free, nb + 1).round().astype(np.int64)
-            touch = np.zeros((nb, 2), dtype=np.int64)
             p = model.pairs
-            engine.touched_ranges(p.pair_i, p.pair_j, pairs, model.state.n_free, touch)
-            self._split = (pairs, grains, touch)
+            n_free = model.state.n_free
+            solve = self.SOLVE_PAIRS_PER_NODE * self.field.nx * self.field.ny
+            out = []
+            for reduce in (solve, 0.0):
+                m = p.m
+                first = max(m / nb - reduce * (nb - 1) / nb, 0.25 * m / nb)
+                cuts = np.concatenate(([0.0], first + (m - first) * np.arange(nb) / max(nb - 1, 1)))
+                pairs = np.round(cuts).astype(np.int64)
+                pairs[-1] = m
+                touch = np.zeros((nb, 2), dtype=np.int64)
+                engine.touched_ranges(p.pair_i, p.pair_j, pairs, n_free, touch)
+                out += [pairs, touch]
+            grains = np.linspace(0, n_free, nb + 1).round().astype(np.int64)
+            self._split = (out[0], out[1], out[2], out[3], grains)
             self._split_key = key
         return self._split
 
@@ -552,6 +557,8 @@ def _coupled_worker(
     bounds,
     gbounds,
     touch,
+    bounds_even,
+    touch_even,
     sync,
     slots,
     dep,
@@ -623,7 +630,10 @@ def _coupled_worker(
             fb, ft = fk.wall_forces_between(work)
             wall[8] = ft
             wall[9] = fb
-        engine.team_pairs(b, bounds, touch, pos, vel, omega, pair_i, pair_j, spring, pconst, rp,
+        # (a solve step: block 0 has fewer pairs; otherwise an even split)
+        bnd = bounds if fresh or substeps == 1 else bounds_even
+        tch = touch if fresh or substeps == 1 else touch_even
+        engine.team_pairs(b, bnd, tch, pos, vel, omega, pair_i, pair_j, spring, pconst, rp,
                           ip, dt, acc, n_free, slots)  # fmt: skip
         generation += 1
         if not team.barrier(sync, b, nb, generation):
@@ -658,7 +668,7 @@ def _coupled_worker(
         lo_y = rp[13]
         hi_y = y_top + rp[14]
         d2max, nbad = engine.team_integrate(
-            g0, g1, acc, touch, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext,
+            g0, g1, acc, tch, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext,
             disp, rp, dt, lo_y, hi_y,
         )  # fmt: skip
         counter += 1.0
@@ -767,6 +777,8 @@ def advance_coupled_team(
     bounds,
     gbounds,
     touch,
+    bounds_even,
+    touch_even,
     sync,
     slots,
     dep,
@@ -815,6 +827,8 @@ def advance_coupled_team(
             bounds,
             gbounds,
             touch,
+            bounds_even,
+            touch_even,
             sync,
             slots,
             dep,
