@@ -103,7 +103,8 @@ class PoreFluid:
             grains: the fluid responds to the grain motion, no force back; Goren et al. 2010).
         substeps: solve the fluid every ``substeps`` grain steps [-]; default 0 = automatic
             (coupled mode: `auto_substeps` from the fluid's stiffness and the time step, at
-            most 8; prescribed mode: 1); 1 = every step (the paper's scheme). With k > 1 the
+            most 8, chosen by the model at its first step; prescribed mode, and a
+            `FluidField` stepped on its own: 1); 1 = every step (the paper's scheme). With k > 1 the
             forcing uses the whole interval (mean velocity from the displacements) and the
             fluid forces on grains and walls are extrapolated linearly from the last two
             solves (docs/physics.md, "Sub-stepping the fluid").
