@@ -227,9 +227,6 @@ class CoupledFluid:
         self._deposits = None  # per-thread deposit copies of the team kernel
         self._split_key = None
         self._split = None
-        #: grain steps per fluid solve in use (``params.substeps``, or chosen by
-        #: `resolve_substeps` when that is 0 = automatic)
-        self.substeps = max(params.substeps, 1)
         self._auto_dt = None
 
     def initialize(self, model) -> None:
@@ -238,6 +235,12 @@ class CoupledFluid:
             s.position, s.radius, s.n_free, s.n_bottom, model.wall[0], model.wall[1]
         )
         self._refresh_forces(model)  # held until the first solve (sub-steps)
+
+    @property
+    def substeps(self) -> int:
+        """Grain steps per fluid solve in use (``params.substeps``, or chosen by
+        `resolve_substeps` when that is 0 = automatic); kept in the field's parameters."""
+        return int(self.field.iparams[fk.IP_SUBSTEPS])
 
     def resolve_substeps(self, model, dt: float) -> int:
         """The grain steps per fluid solve for time step ``dt`` [s]: ``params.substeps`` if
@@ -268,8 +271,7 @@ class CoupledFluid:
         if f.work[fk.W_COUNTER] != 0.0:
             return self.substeps
         self._auto_dt = dt
-        self.substeps = self.resolve_substeps(model, dt)
-        f.iparams[fk.IP_SUBSTEPS] = self.substeps
+        f.iparams[fk.IP_SUBSTEPS] = self.resolve_substeps(model, dt)
         return self.substeps
 
     def advance(self, model, n_steps: int, dt: float) -> int:
@@ -402,8 +404,6 @@ class CoupledFluid:
             model.wall[9] = fb
             f.work[fk.W_FORCE_BOTTOM] = fb
             f.work[fk.W_FORCE_TOP] = ft
-        if f.held.shape[1] != s.n:
-            f.held = np.zeros((2, s.n, 2))
         f.held[0] = model.ext  # the line of the extrapolation starts here, flat
         f.held[1] = 0.0
 
@@ -471,7 +471,6 @@ class CoupledFluid:
 
     def set_state(self, state: dict) -> None:
         self.field.set_state(state)  # (its iparams carry the sub-steps in use)
-        self.substeps = int(self.field.iparams[fk.IP_SUBSTEPS])
         dt = float(state.get("auto_dt", np.nan))
         self._auto_dt = None if not np.isfinite(dt) else dt
 
