@@ -20,6 +20,9 @@ from .grains.packing import layer_porosity
 from .state import Box, GrainState
 from .walls.shear_walls import ShearWalls
 
+#: `Model.max_height` in initial layer heights.
+WALL_ESCAPE_FACTOR = 100.0
+
 
 def time_step(
     contact: HertzMindlin, state: GrainState, box: Box, stress: float, safety: float = 0.1
@@ -96,6 +99,8 @@ class Model:
     ) -> None:
         self.state = grains
         self.box = replace(box)  # the model moves the top wall: never mutate the caller's box
+        #: a layer this many times its initial height has lost its top wall (a diagnosis)
+        self.max_height = WALL_ESCAPE_FACTOR * (box.y_top - box.y_bottom)
         self.contact = contact or HertzMindlin(density=grains.density)
         self.walls = walls or ShearWalls()
         self.gravity = (float(gravity[0]), float(gravity[1]))
@@ -238,7 +243,7 @@ class Model:
         """Run ``n_steps`` steps of ``dt`` [s] in compiled code; returns ``n_steps``.
 
         Raises:
-            InstabilityError: NaN, a grain leaving the layer, or an overlap beyond
+            InstabilityError: NaN, a grain or the top wall leaving the layer, or an overlap beyond
                 ``overlap_limit`` of the smaller radius; the message names the step, the
                 grain and the likely cause.
         """
@@ -296,6 +301,7 @@ class Model:
             if status == engine.TEAM_FAIL:
                 continue  # retried with the two-region kernels (use_team is now False)
             if status == engine.REBUILD:
+                self._check_wall(dt)  # (a runaway wall would make the cell grid huge)
                 self._rebuild()
             elif status != engine.OK:
                 self.box.y_top = float(self.wall[1])
@@ -324,6 +330,21 @@ class Model:
             "handshake's time); using the two-region parallel kernels instead",
             RuntimeWarning,
             stacklevel=3,
+        )
+
+    def _check_wall(self, dt: float) -> None:
+        height = float(self.wall[1] - self.wall[0])
+        if np.isfinite(height) and height <= self.max_height:
+            return
+        self.box.y_top = float(self.wall[1])
+        mass = self.top_wall_mass
+        raise InstabilityError(
+            f"the top wall left the layer (height {height:.4e} m, more than "
+            f"{WALL_ESCAPE_FACTOR:g}x the initial height) at step {self.steps}; likely cause: "
+            f"a top wall too light for the time step (wall mass {mass:.3e} kg, dt = {dt:.3e} "
+            "s; walls.wall_mass = 0 uses the mass of its grains)",
+            step=self.steps,
+            cause="wall",
         )
 
     def _diagnose(self, status: int, index: int, dt: float) -> InstabilityError:

@@ -89,6 +89,17 @@ def test_too_large_time_step_is_diagnosed(packed):
     assert info.value.step is not None
 
 
+def test_runaway_top_wall_is_diagnosed_before_the_pair_rebuild(packed):
+    """A top wall far too light for dt flies off; the next neighbour rebuild would size its
+    cell grid by the layer's height (found by the CLI fuzz test as a MemoryError)."""
+    state, box, _ = packed
+    model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.76, wall_mass=1e-29))
+    with pytest.raises(InstabilityError) as info:
+        model.advance(2000, model.stable_dt())
+    assert info.value.cause == "wall" and "wall mass" in str(info.value)
+    assert model.wall[1] - model.wall[0] > model.max_height
+
+
 def test_bad_parameters_name_the_field():
     with pytest.raises(ValueError, match="grains.young_modulus"):
         HertzMindlin(young_modulus=-8e10)
