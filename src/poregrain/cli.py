@@ -153,6 +153,7 @@ def _registrations():
         "poregrain.validation.commands",
         "poregrain.analysis.run_commands",
         "poregrain.campaign",
+        "poregrain.sweep",
     ):
         try:
             mod = __import__(module, fromlist=["register"])
