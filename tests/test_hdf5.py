@@ -160,9 +160,10 @@ def test_timeseries_round_trip(tmp_path):
     np.testing.assert_allclose(ts["friction"][-1], model.diagnostics()["friction"])
     assert {"pressure_mean", "porosity_rate", "coordination"} <= set(ts)
     with h5py.File(tmp_path / "output.h5") as f:
-        assert f["timeseries/shear_stress"].attrs["units"] == "Pa"
-        assert "friction" in f["timeseries/friction"].attrs["long_name"]
-        assert f["timeseries/time"].maxshape == (None,)
+        assert f["shear_stress"].attrs["units"] == "Pa"  # netCDF layout: series at the root
+        assert "friction" in f["friction"].attrs["long_name"]
+        assert f["time"].maxshape == (None,)
+        assert f.attrs["Conventions"] == "CF-1.8"
 
 
 def test_snapshot_round_trip(tmp_path):
@@ -183,7 +184,9 @@ def test_snapshot_round_trip(tmp_path):
     with pytest.raises(IndexError):
         read_snapshot(tmp_path, 5)
     with h5py.File(tmp_path / "output.h5") as f:
-        assert f["snapshots/000000/pressure"].attrs["units"] == "Pa"
+        assert f["pressure"].attrs["units"] == "Pa"  # (snapshot_time, y, x) at the root
+        assert f["pressure"].shape == (2, *ref["pressure"].shape)
+        assert f["snapshots/000000/radius"].attrs["units"] == "m"
         assert f["snapshots/000000"].attrs["time"] == pytest.approx(0.05)
 
 

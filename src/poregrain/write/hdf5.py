@@ -1,19 +1,31 @@
 """HDF5 output: a scheduled writer of time series and snapshots, and readers.
 
-One run writes one file (``output.h5`` by default) with this layout::
+One run writes one file (``output.h5`` by default), a netCDF-4 file (HDF5 with dimension
+scales, CF-1.8 attributes) that ``xarray.open_dataset(path, chunks={})`` and other netCDF
+tools open without poregrain::
 
-    /                         attrs: format, poregrain_version, seed, dt, config (JSON),
-                                     box_length, created
-    /timeseries/time          (n,) float64 [s]        resizable, one row per write
-    /timeseries/iteration     (n,) int64   [-]
-    /timeseries/<name>        (n,) float64 (or (n, *shape) for array outputs),
+    /                         attrs: Conventions = "CF-1.8", title, source, format,
+                                     poregrain_version, seed, dt [s], config (JSON),
+                                     units (JSON), box_length [m], created
+    time          (time)      float64 [s]    unlimited dimension, one row per write
+    iteration     (time)      int64
+    <name>        (time)      float64 (or (time, <name>_dim_0, ...) for array outputs),
                                      attrs ``units`` and ``long_name``
-    /snapshots/<index:06d>/   group, attrs time [s], iteration, box_length, y_bottom, y_top [m]
-        position (N, 2) [m], radius (N,) [m], velocity (N, 2) [m/s], omega (N,) [rad/s],
-        group (N,) int8, contact_stress (N,) [Pa], contact_pairs (M, 2) int64,
-        contact_normal_force (M,) [N], contact_tangential_force (M,) [N],
-        and with fluid pressure (ny, nx) [Pa], porosity_field (ny, nx) [-],
-        grid_x (nx,) [m], grid_y (ny,) [m]; every dataset has a ``units`` attr.
+    snapshot_time (snapshot_time) float64 [s]  unlimited dimension, one row per snapshot
+    snapshot_iteration, y_bottom [m], y_top [m]   (snapshot_time)
+    x (x) [m], y (y) [m]      fluid grid nodes (y: node rows at the first snapshot)
+    grid_y        (snapshot_time, y) [m]          node rows of each snapshot (walls move)
+    pressure, porosity_field  (snapshot_time, y, x) [Pa], [1]   with fluid
+    /snapshots/<index:06d>/   group per snapshot (varying numbers of grains and contacts),
+        attrs time [s], iteration, box_length, y_bottom, y_top [m];
+        dims grain, contact, xy, end; position (grain, xy) [m], radius (grain) [m],
+        velocity (grain, xy) [m/s], omega (grain) [rad/s], group (grain) int8,
+        contact_stress (grain) [Pa], contact_pairs (contact, end) int64,
+        contact_normal_force (contact) [N], contact_tangential_force (contact) [N].
+
+Row ``k`` of the ``snapshot_time`` variables belongs to group ``/snapshots/<k:06d>``.
+Files of the earlier layout (``format = "poregrain-output-1"``: groups ``/timeseries`` and
+``/snapshots`` holding every field) are still read by the readers here.
 
 The file is flushed after every write, so a run that is killed leaves a readable file
 holding every row written so far. See ``docs/output.md``.
@@ -62,7 +74,26 @@ __all__ = [
 ]
 
 DEFAULT_FILENAME = "output.h5"
-FORMAT = "poregrain-output-1"
+FORMAT = "poregrain-output-2"
+CONVENTIONS = "CF-1.8"
+#: Name of the unlimited dimension (and coordinate) of the time series rows.
+TIME_DIM = "time"
+#: Name of the unlimited dimension (and coordinate) of the snapshots.
+SNAPSHOT_DIM = "snapshot_time"
+#: Snapshot fields stored at the root on (snapshot_time, y, x).
+GRID_FIELDS = ("pressure", "porosity_field")
+_GRAIN_NAMES = ("position", "radius", "velocity", "omega", "group", "contact_stress")
+_CONTACT_NAMES = ("contact_pairs", "contact_normal_force", "contact_tangential_force")
+#: Root names the snapshots use; a time-series output of one of these names is skipped.
+RESERVED_NAMES = frozenset(
+    {SNAPSHOT_DIM, "snapshot_iteration", "y_bottom", "y_top", "x", "y", "grid_y", "snapshots"}
+    | set(GRID_FIELDS)
+)
+#: ``NAME`` attribute netCDF-4 gives a dimension that has no coordinate variable.
+NETCDF_DIM_ONLY = "This is a netCDF dimension but not a netCDF variable."
+_SCALE_ATTRS = frozenset(
+    {"CLASS", "NAME", "REFERENCE_LIST", "DIMENSION_LIST", "_Netcdf4Dimid", "_Netcdf4Coordinates"}
+)
 
 #: SI unit of every quantity the model reports (diagnostics and snapshot fields).
 UNITS: dict[str, str] = {
@@ -76,9 +107,15 @@ UNITS: dict[str, str] = {
     "coordination": "1",
     "kinetic_energy": "J",
     "pressure_mean": "Pa",
+    "pressure_centre": "Pa",
     "pressure_min": "Pa",
     "pressure_max": "Pa",
     "porosity_rate": "1/s",
+    "grid_porosity": "1",
+    "snapshot_time": "s",
+    "snapshot_iteration": "1",
+    "x": "m",
+    "y": "m",
     "position": "m",
     "radius": "m",
     "velocity": "m/s",
@@ -109,9 +146,17 @@ LONG_NAMES: dict[str, str] = {
     "coordination": "mean coordination number",
     "kinetic_energy": "kinetic energy of the free grains",
     "pressure_mean": "mean excess pore pressure P̄",
+    "pressure_centre": "mean excess pore pressure of the grid's centre row",
     "pressure_min": "minimum excess pore pressure",
     "pressure_max": "maximum excess pore pressure",
     "porosity_rate": "rate of change of mean porosity dΦ̄/dt",
+    "grid_porosity": "mean porosity on the fluid grid",
+    "snapshot_time": "simulated time of the snapshot",
+    "snapshot_iteration": "time step number of the snapshot",
+    "x": "x of fluid grid nodes",
+    "y": "y of fluid grid node rows at the first snapshot (each snapshot's: grid_y)",
+    "y_bottom": "y of the bottom wall line",
+    "y_top": "y of the top wall line",
     "position": "grain centre (x, y)",
     "radius": "grain radius",
     "velocity": "grain velocity (u, v)",
@@ -125,6 +170,7 @@ LONG_NAMES: dict[str, str] = {
     "porosity_field": "porosity on the fluid grid",
     "grid_x": "x of fluid grid nodes",
     "grid_y": "y of fluid grid nodes",
+    "box_length": "periodic length of the layer L_x",
 }
 
 _SNAPSHOT_ATTRS = ("time", "box_length", "y_bottom", "y_top")
@@ -134,6 +180,100 @@ def _h5py():  # imported here only, so ``import poregrain`` stays light (style r
     import h5py
 
     return h5py
+
+
+# ---------------------------------------------------------------------- netCDF-4 helpers
+def _scale(
+    group: Any,
+    name: str,
+    data: Any = None,
+    *,
+    size: int = 0,
+    unlimited: bool = False,
+    dtype: Any = np.float64,
+    attrs: Mapping[str, Any] | None = None,
+) -> Any:
+    """A netCDF-4 dimension in ``group``: an HDF5 dimension scale named ``name``.
+
+    With ``data`` (or ``dtype`` and ``unlimited``) it is a coordinate variable; with
+    ``data=None`` and ``attrs=None`` it is a dimension without a variable (netCDF's
+    marker ``NAME``). A zero-length dimension is made unlimited (netCDF-4 has no fixed
+    dimension of length 0).
+    """
+    if name in group:
+        return group[name]
+    if data is not None:
+        data = np.asarray(data)
+        size, dtype = len(data), data.dtype
+    unlimited = unlimited or size == 0
+    kwargs: dict[str, Any] = {"maxshape": (None,)} if unlimited else {}
+    if unlimited:
+        kwargs["chunks"] = (1024,)
+    ds = group.create_dataset(name, shape=(size,), dtype=dtype, **kwargs)
+    if data is not None and size:
+        ds[...] = data
+    if data is None and attrs is None:
+        ds.make_scale(f"{NETCDF_DIM_ONLY}{size:10d}")
+    else:
+        ds.make_scale(name)
+    for key, value in (attrs or {}).items():
+        ds.attrs[key] = value
+    return ds
+
+
+def _attach(dataset: Any, scales: list[Any]) -> None:
+    """Attach one dimension scale per axis of ``dataset`` (netCDF's variable dims)."""
+    for axis, scale in enumerate(scales):
+        dataset.dims[axis].attach_scale(scale)
+
+
+def _is_dimension_only(dataset: Any) -> bool:
+    """Whether a dataset is a netCDF dimension without a variable (not data)."""
+    name = dataset.attrs.get("NAME", b"")
+    name = name.decode() if isinstance(name, bytes) else str(name)
+    return name.startswith(NETCDF_DIM_ONLY)
+
+
+def _first_dim(dataset: Any) -> str | None:
+    """Name of the dimension scale attached to axis 0, or ``None``."""
+    if dataset.ndim == 0 or "DIMENSION_LIST" not in dataset.attrs:
+        return None
+    scales = dataset.dims[0]
+    if len(scales) == 0:
+        return None
+    return scales[0].name.rsplit("/", 1)[-1]
+
+
+def _grouped_layout(file: Any) -> bool:
+    """Whether the file has the layout of format 1 (a ``/timeseries`` group)."""
+    return isinstance(file.get("timeseries", getlink=True), _h5py().HardLink) and isinstance(
+        file["timeseries"], _h5py().Group
+    )
+
+
+def _series_names(file: Any) -> list[str]:
+    """Names of the root variables on the ``time`` dimension (``time`` first)."""
+    h5py = _h5py()
+    if TIME_DIM not in file:
+        return []
+    names = [TIME_DIM]
+    for name, obj in file.items():
+        if name != TIME_DIM and isinstance(obj, h5py.Dataset) and _first_dim(obj) == TIME_DIM:
+            names.append(name)
+    return names
+
+
+def _snapshot_names(file: Any) -> list[str]:
+    """Names of the root variables on the ``snapshot_time`` dimension."""
+    h5py = _h5py()
+    if SNAPSHOT_DIM not in file:
+        return []
+    names = [SNAPSHOT_DIM]
+    for name, obj in file.items():
+        if name != SNAPSHOT_DIM and isinstance(obj, h5py.Dataset):
+            if _first_dim(obj) == SNAPSHOT_DIM:
+                names.append(name)
+    return names
 
 
 def find_output(path: str | os.PathLike) -> Path:
@@ -156,9 +296,12 @@ def find_output(path: str | os.PathLike) -> Path:
         found = sorted(path.glob("*.h5"))
         if len(found) == 1:
             return found[0]
-        raise FileNotFoundError(f"no {DEFAULT_FILENAME} in {path}")
+        raise FileNotFoundError(
+            f"no {DEFAULT_FILENAME} in {path} (not a run folder, or its run has not written "
+            "any output yet)"
+        )
     if not path.exists():
-        raise FileNotFoundError(path)
+        raise FileNotFoundError(f"{path} does not exist (expected a run folder or an .h5 file)")
     return path
 
 
@@ -316,6 +459,9 @@ class HDF5Writer:
         self._forced_row = False
         self._forced_snapshot = False
         self._resume: tuple[int, int] | None = None  # (keep rows <=, keep snapshots <=)
+        self._series: dict[str, Any] = {}  # open datasets on the time dimension
+        self._snapshot_vars: dict[str, Any] = {}  # open datasets on snapshot_time
+        self._skipped: set[str] = set()  # outputs whose names the snapshots use
 
     # ------------------------------------------------------------------ file handling
     def _open(self, simulation: Any) -> Any:
@@ -330,10 +476,19 @@ class HDF5Writer:
         else:
             self._file = h5py.File(self.filename, "w")
             self._write_metadata(simulation)
-            self._file.create_group("timeseries")
+            time = _scale(
+                self._file, TIME_DIM, unlimited=True, attrs=self._var_attrs(TIME_DIM, axis="T")
+            )
+            iteration = self._file.create_dataset(
+                "iteration", shape=(0,), maxshape=(None,), dtype=np.int64, chunks=(1024,)
+            )
+            _attach(iteration, [time])
+            self._set_attrs(iteration, "iteration")
             self._file.create_group("snapshots")
             self._rows = 0
             self._n_snapshots = 0
+        self._series = {name: self._file[name] for name in _series_names(self._file)}
+        self._snapshot_vars = {name: self._file[name] for name in _snapshot_names(self._file)}
         self._resume = None
         return self._file
 
@@ -347,6 +502,9 @@ class HDF5Writer:
         if seed is None:
             seed = getattr(simulation, "seed", getattr(model, "seed", None))
         dt = getattr(simulation, "dt", None)
+        attrs["Conventions"] = CONVENTIONS
+        attrs["title"] = "poregrain run: grains and pore fluid in a sheared layer"
+        attrs["source"] = f"poregrain {__version__}"
         attrs["format"] = FORMAT
         attrs["poregrain_version"] = __version__
         attrs["config"] = to_json(config if config is not None else {})
@@ -357,17 +515,17 @@ class HDF5Writer:
 
     def _truncate(self, row_iteration: int, snapshot_iteration: int) -> None:
         """Drop every row after ``row_iteration`` and snapshot after ``snapshot_iteration``."""
-        ts = self._file["timeseries"]
-        if "iteration" in ts:
-            its = ts["iteration"][()]
+        f = self._file
+        if "iteration" in f and TIME_DIM in f:
+            its = f["iteration"][()]
             keep = int(np.searchsorted(its, row_iteration, side="right"))
-            for name in ts:
-                ts[name].resize(keep, axis=0)
+            for name in _series_names(f):
+                f[name].resize(keep, axis=0)
             self._rows = keep
             self._last_row_iteration = int(its[keep - 1]) if keep else None
         else:
             self._rows = 0
-        snaps = self._file["snapshots"]
+        snaps = f["snapshots"]
         names = sorted(snaps)
         kept = 0
         self._last_snapshot_iteration = None
@@ -378,8 +536,10 @@ class HDF5Writer:
             else:
                 kept += 1
                 self._last_snapshot_iteration = it
+        for name in _snapshot_names(f):
+            f[name].resize(kept, axis=0)
         self._n_snapshots = kept
-        self._file.flush()
+        f.flush()
 
     # ------------------------------------------------------------------ writing
     def _values(self, model: Any) -> dict[str, Any]:
@@ -387,21 +547,38 @@ class HDF5Writer:
             return dict(model.diagnostics())
         return {name: fn(model) for name, fn in self.outputs.items()}
 
-    def _attach_attrs(self, dataset: Any, name: str) -> None:
-        dataset.attrs["units"] = self.units.get(name, "")
-        dataset.attrs["long_name"] = self.long_names.get(name, name)
+    def _var_attrs(self, name: str, **extra: Any) -> dict[str, Any]:
+        return {
+            "units": self.units.get(name, ""),
+            "long_name": self.long_names.get(name, name),
+            **extra,
+        }
+
+    def _set_attrs(self, dataset: Any, name: str, **extra: Any) -> None:
+        for key, value in self._var_attrs(name, **extra).items():
+            dataset.attrs[key] = value
 
     def _append_row(self, time: float, iteration: int, values: Mapping[str, Any]) -> None:
-        ts = self._file["timeseries"]
+        f = self._file
+        series = self._series
         row = self._rows
-        columns = {"time": float(time), "iteration": int(iteration), **values}
+        columns = {TIME_DIM: float(time), "iteration": int(iteration), **values}
         for name, value in columns.items():
             value = np.asarray(value)
-            if name not in ts:
+            if name not in series:
                 dtype = np.int64 if name == "iteration" else np.result_type(value, np.float64)
                 if not np.issubdtype(dtype, np.number):
                     continue
-                ds = ts.create_dataset(
+                if name in RESERVED_NAMES or name in f:
+                    if name not in self._skipped:
+                        warnings.warn(
+                            f"HDF5Writer: time-series output {name!r} skipped (the name is "
+                            "taken by the snapshot variables)",
+                            stacklevel=3,
+                        )
+                        self._skipped.add(name)
+                    continue
+                ds = f.create_dataset(
                     name,
                     shape=(row, *value.shape),
                     maxshape=(None, *value.shape),
@@ -409,27 +586,104 @@ class HDF5Writer:
                     chunks=(256, *value.shape) if value.ndim else (1024,),
                     fillvalue=np.nan if np.issubdtype(dtype, np.floating) else 0,
                 )
-                self._attach_attrs(ds, name)
-            ds = ts[name]
+                extra = [
+                    _scale(f, f"{name}_dim_{k}", size=size) for k, size in enumerate(value.shape)
+                ]
+                _attach(ds, [f[TIME_DIM], *extra])
+                self._set_attrs(ds, name)
+                series[name] = ds
+            ds = series[name]
             ds.resize(row + 1, axis=0)
             ds[row] = value
-        for name in ts:  # outputs missing this time: NaN
+        for name, ds in series.items():  # outputs missing this time: NaN
             if name not in columns:
-                ts[name].resize(row + 1, axis=0)
+                ds.resize(row + 1, axis=0)
         self._rows = row + 1
         self._last_row_iteration = int(iteration)
 
+    def _snapshot_variable(
+        self, name: str, dims: list[Any], dtype: Any, chunks: tuple[int, ...], **attrs: Any
+    ) -> Any:
+        """A root variable on (snapshot_time, *dims) [created if new, NaN/-1 filled]."""
+        if name in self._snapshot_vars:
+            return self._snapshot_vars[name]
+        f = self._file
+        shape = tuple(len(d) for d in dims)
+        kwargs = {}
+        if self.compression and int(np.prod(shape, dtype=np.int64)) >= 1024:
+            kwargs = {"compression": self.compression}
+            if self.compression == "gzip":
+                kwargs["compression_opts"] = 1
+        floating = np.issubdtype(dtype, np.floating)
+        ds = f.create_dataset(
+            name,
+            shape=(self._n_snapshots, *shape),
+            maxshape=(None, *shape),
+            dtype=dtype,
+            chunks=chunks,
+            fillvalue=np.nan if floating else -1,
+            **kwargs,
+        )
+        _attach(ds, [f[SNAPSHOT_DIM], *dims])
+        self._set_attrs(ds, name, **attrs)
+        self._snapshot_vars[name] = ds
+        return ds
+
     def _write_snapshot(self, time: float, iteration: int, snapshot: Mapping[str, Any]) -> None:
-        group = self._file["snapshots"].create_group(f"{self._n_snapshots:06d}")
+        f = self._file
+        row = self._n_snapshots
+        if SNAPSHOT_DIM not in f:
+            _scale(
+                f,
+                SNAPSHOT_DIM,
+                unlimited=True,
+                attrs=self._var_attrs(SNAPSHOT_DIM, axis="T"),
+            )
+            self._snapshot_vars[SNAPSHOT_DIM] = f[SNAPSHOT_DIM]
+        rows: dict[str, Any] = {SNAPSHOT_DIM: float(time)}
+        self._snapshot_variable("snapshot_iteration", [], np.int64, (1024,))
+        rows["snapshot_iteration"] = int(iteration)
+        for key in ("y_bottom", "y_top"):
+            if key in snapshot:
+                self._snapshot_variable(key, [], np.float64, (1024,))
+                rows[key] = float(snapshot[key])
+        if all(k in snapshot for k in ("grid_x", "grid_y")) and any(
+            k in snapshot for k in GRID_FIELDS
+        ):
+            gx = np.asarray(snapshot["grid_x"], dtype=float)
+            gy = np.asarray(snapshot["grid_y"], dtype=float)
+            x = _scale(f, "x", gx, attrs=self._var_attrs("x", axis="X"))
+            y = _scale(f, "y", gy, attrs=self._var_attrs("y", axis="Y"))
+            if len(x) == len(gx) and len(y) == len(gy):
+                chunk = (1, len(gy))
+                self._snapshot_variable("grid_y", [y], np.float64, chunk)
+                rows["grid_y"] = gy
+                for name in GRID_FIELDS:
+                    if name in snapshot:
+                        value = np.asarray(snapshot[name])
+                        dtype = np.result_type(value, np.float64)
+                        self._snapshot_variable(
+                            name, [y, x], dtype, (1, len(gy), len(gx)), coordinates="grid_y"
+                        )
+                        rows[name] = value
+        for name, ds in self._snapshot_vars.items():
+            ds.resize(row + 1, axis=0)
+            if name in rows:
+                ds[row] = rows[name]
+
+        group = f["snapshots"].create_group(f"{row:06d}")
         group.attrs["time"] = float(time)
         group.attrs["iteration"] = int(iteration)
+        n_grains = len(np.asarray(snapshot["position"])) if "position" in snapshot else None
         for name, value in snapshot.items():
             if name in _SNAPSHOT_ATTRS:
                 if name != "time":
                     group.attrs[name] = float(value)
                 continue
+            if name in rows or name == "grid_x":
+                continue
             array = np.asarray(value)
-            if array.dtype == object or array.dtype.kind in "OV":
+            if array.dtype == object or array.dtype.kind in "OVU":
                 warnings.warn(f"HDF5Writer: snapshot field {name!r} skipped", stacklevel=3)
                 continue
             kwargs = {}
@@ -437,12 +691,41 @@ class HDF5Writer:
                 kwargs = {"compression": self.compression}
                 if self.compression == "gzip":
                     kwargs["compression_opts"] = 1
+            if array.ndim and array.shape[0] == 0:
+                kwargs["maxshape"] = (None, *array.shape[1:])
+                kwargs["chunks"] = (256, *array.shape[1:]) if array.ndim > 1 else (1024,)
             ds = group.create_dataset(name, data=array, **kwargs)
-            self._attach_attrs(ds, name)
-        if "box_length" in group.attrs and "box_length" not in self._file.attrs:
-            self._file.attrs["box_length"] = group.attrs["box_length"]
+            _attach(ds, self._group_dims(group, name, array.shape, n_grains))
+            self._set_attrs(ds, name)
+            if name == "group":
+                ds.attrs["flag_values"] = np.array([0, 1, 2], dtype=array.dtype)
+                ds.attrs["flag_meanings"] = "free bottom_wall top_wall"
+        if "box_length" in group.attrs and "box_length" not in f.attrs:
+            f.attrs["box_length"] = group.attrs["box_length"]
         self._n_snapshots += 1
         self._last_snapshot_iteration = int(iteration)
+
+    @staticmethod
+    def _group_dims(
+        group: Any, name: str, shape: tuple[int, ...], n_grains: int | None
+    ) -> list[Any]:
+        """netCDF dimensions of a snapshot-group array: ``grain``, ``contact``, ``xy``,
+        ``end``, or ``<name>_dim_<k>``."""
+        dims = []
+        for axis, size in enumerate(shape):
+            dim = f"{name}_dim_{axis}"
+            if axis == 0 and name in _CONTACT_NAMES:
+                dim = "contact"
+            elif axis == 0 and (name in _GRAIN_NAMES or size == n_grains):
+                dim = "grain"
+            elif axis == 1 and size == 2 and name == "contact_pairs":
+                dim = "end"
+            elif axis == 1 and size == 2 and name in ("position", "velocity"):
+                dim = "xy"
+            if dim in group and len(group[dim]) != size:
+                dim = f"{name}_dim_{axis}"
+            dims.append(_scale(group, dim, size=size))
+        return dims
 
     def __call__(self, simulation: Any) -> None:
         """Write what is due at the current step: a row, a snapshot, or both.
@@ -567,6 +850,8 @@ class HDF5Writer:
     def __getstate__(self) -> dict:  # picklable: drop the open file handle
         state = self.__dict__.copy()
         state["_file"] = None
+        state["_series"] = {}
+        state["_snapshot_vars"] = {}
         return state
 
     def __repr__(self) -> str:
@@ -627,14 +912,23 @@ def read_timeseries(path: str | os.PathLike, with_attrs: bool = False) -> dict[s
     arrays: dict[str, np.ndarray] = {}
     attrs: dict[str, dict[str, str]] = {}
     with open_for_reading(find_output(path)) as f:
-        ts = f.get("timeseries")
-        names = list(ts) if ts is not None else []
+        if _grouped_layout(f):  # format 1
+            ts = f["timeseries"]
+            names = list(ts)
+        else:
+            ts = f
+            names = _series_names(f)
         order = [n for n in ("time", "iteration") if n in names]
         order += [n for n in names if n not in order]
         for name in order:
             arrays[name] = ts[name][()]
-            attrs[name] = {k: _str(v) for k, v in ts[name].attrs.items()}
+            attrs[name] = _plain_attrs(ts[name])
     return (arrays, attrs) if with_attrs else arrays
+
+
+def _plain_attrs(dataset: Any) -> dict[str, Any]:
+    """A dataset's attributes without the HDF5 dimension-scale bookkeeping."""
+    return {k: _str(v) for k, v in dataset.attrs.items() if k not in _SCALE_ATTRS}
 
 
 def _str(value: Any) -> Any:
@@ -672,10 +966,19 @@ def read_snapshot(path: str | os.PathLike, index: int = -1) -> dict[str, Any]:
         if name not in snaps:
             raise IndexError(f"no snapshot {index}")
         group = snaps[name]
-        out: dict[str, Any] = {key: group[key][()] for key in group}
+        out: dict[str, Any] = {
+            key: group[key][()] for key in group if not _is_dimension_only(group[key])
+        }
         for key, value in group.attrs.items():
             out[key] = value.item() if isinstance(value, np.generic) else value
         out["index"] = int(name)
+        row = names.index(name)
+        if SNAPSHOT_DIM in f and len(f[SNAPSHOT_DIM]) > row:  # grid fields at the root
+            for key in ("grid_y", *GRID_FIELDS):
+                if key in f and _first_dim(f[key]) == SNAPSHOT_DIM:
+                    out[key] = f[key][row]
+            if "grid_y" in out and "x" in f:
+                out["grid_x"] = f["x"][()]
         if "box_length" not in out and "box_length" in f.attrs:
             out["box_length"] = float(f.attrs["box_length"])
     return out

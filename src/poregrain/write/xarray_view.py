@@ -1,9 +1,15 @@
 """Labelled views of a run's output as :class:`xarray.Dataset` objects.
 
-``open_run`` gives the time series on a ``time`` coordinate [s]; ``open_fields`` gives the
-snapshots: fluid fields on ``(time, y, x)`` and grain arrays on ``(time, grain)``. Every
+``open_run`` gives the time series on a ``time`` coordinate [s] (read into memory);
+``open_fields`` gives the snapshots, lazily (dask arrays, one chunk per snapshot): fluid
+fields on ``(time, y, x)`` and grain arrays on ``(time, grain)``. Every
 variable carries ``units`` and ``long_name`` attrs, and the dataset attrs carry the run's
 metadata (version, seed, dt [s], the resolved configuration as JSON).
+
+``output.h5`` is itself a netCDF-4/CF file: without poregrain,
+``xarray.open_dataset("runs/demo/output.h5", chunks={})`` opens the time series and the fluid
+fields (dims ``time``, ``snapshot_time``, ``y``, ``x``), and
+``xarray.open_dataset(path, group="snapshots/000003")`` one snapshot's grains and contacts.
 
 Example:
     >>> from poregrain.write.xarray_view import open_run  # doctest: +SKIP
@@ -20,9 +26,14 @@ from typing import Any
 import numpy as np
 
 from poregrain.write.hdf5 import (
+    GRID_FIELDS,
     LONG_NAMES,
+    SNAPSHOT_DIM,
     UNITS,
+    _first_dim,
+    _grouped_layout,
     _h5py,
+    _plain_attrs,
     find_output,
     open_for_reading,
     read_metadata,
@@ -34,7 +45,6 @@ __all__ = ["open_fields", "open_run"]
 _GRAIN_FIELDS = ("radius", "omega", "group", "contact_stress")
 _VECTOR_FIELDS = ("position", "velocity")
 _CONTACT_FIELDS = ("contact_normal_force", "contact_tangential_force")
-_GRID_FIELDS = ("pressure", "porosity_field")
 
 
 def _attrs(name: str, stored: dict[str, Any] | None = None) -> dict[str, str]:
@@ -82,18 +92,57 @@ def open_run(directory: str | os.PathLike) -> Any:
     return xr.Dataset(data_vars, coords=coords, attrs=_dataset_attrs(directory))
 
 
-def _pad(arrays: list[np.ndarray], fill: Any) -> np.ndarray:
-    """Stack arrays of different lengths along a new first axis, padding with ``fill``."""
-    n = max((a.shape[0] for a in arrays), default=0)
-    first = arrays[0]
-    out = np.full((len(arrays), n, *first.shape[1:]), fill, dtype=np.result_type(first, fill))
-    for k, a in enumerate(arrays):
-        out[k, : a.shape[0]] = a
+def _load(
+    path: str,
+    snapshot: str,
+    name: str,
+    row: int | None,
+    shape: tuple[int, ...],
+    fill: Any,
+    dtype: Any,
+) -> np.ndarray:
+    """Read one snapshot's field (group ``/snapshots/<snapshot>`` or, with ``row``, row
+    ``row`` of the root variable), padded with ``fill`` to ``shape``; the file is opened
+    and closed for each call, so a lazy dataset holds no file handle."""
+    with open_for_reading(path) as f:
+        data = f[name][row] if row is not None else f["snapshots"][snapshot][name][()]
+    if data.shape == shape:
+        return data.astype(dtype, copy=False)
+    out = np.full(shape, fill, dtype=dtype)
+    out[tuple(slice(0, n) for n in data.shape)] = data
     return out
 
 
+def _lazy(
+    path: str,
+    names: list[str],
+    field: str,
+    shapes: list[tuple[int, ...]],
+    dtype: Any,
+    rows: list[int | None],
+) -> Any:
+    """A dask array (snapshot, *max shape) of one field, one chunk per snapshot; shorter
+    arrays are padded with NaN (floats) or -1 (integers)."""
+    import dask
+    import dask.array as da
+
+    shape = tuple(int(n) for n in np.max(np.array(shapes, dtype=np.int64), axis=0))
+    fill = -1 if np.issubdtype(dtype, np.integer) else np.nan
+    dtype = np.dtype(dtype)
+    load = dask.delayed(_load, pure=True)
+    parts = [
+        da.from_delayed(load(path, n, field, r, shape, fill, dtype), shape, dtype=dtype)
+        for n, r in zip(names, rows)
+    ]
+    return da.stack(parts)
+
+
 def open_fields(directory: str | os.PathLike) -> Any:
-    """The run's snapshots as an :class:`xarray.Dataset`.
+    """The run's snapshots as a lazy (dask-backed) :class:`xarray.Dataset`.
+
+    Nothing but the snapshot times, wall lines and grid coordinates is read here; every
+    field is a dask array with one chunk per snapshot, read when computed (``.values``,
+    ``.compute()``, ``.load()``, plotting).
 
     Args:
         directory: run folder holding ``output.h5`` (or the file itself).
@@ -101,7 +150,7 @@ def open_fields(directory: str | os.PathLike) -> Any:
     Returns:
         Dataset on dims ``time`` (snapshot times [s]), and where present:
 
-        * ``pressure`` [Pa], ``porosity_field`` [-] on ``(time, y, x)``, with coordinate
+        * ``pressure`` [Pa], ``porosity_field`` [1] on ``(time, y, x)``, with coordinate
           ``x`` [m] and ``y`` [m] (the first snapshot's grid); if the grid's y moves with
           the walls, the exact node heights are in the coordinate ``grid_y (time, y)``;
         * grain arrays ``radius`` [m], ``omega`` [rad/s], ``group``, ``contact_stress``
@@ -117,36 +166,65 @@ def open_fields(directory: str | os.PathLike) -> Any:
     import xarray as xr
 
     _h5py()
-    with open_for_reading(find_output(directory)) as f:
+    path = find_output(directory)
+    data_vars: dict[str, Any] = {}
+    with open_for_reading(path) as f:
         snaps = f.get("snapshots")
         names = sorted(snaps) if snaps is not None else []
         groups = [snaps[n] for n in names]
         times = np.array([g.attrs["time"] for g in groups], dtype=float)
-        data_vars: dict[str, Any] = {
-            "iteration": ("time", np.array([g.attrs["iteration"] for g in groups], np.int64)),
-            "snapshot": ("time", np.array([int(n) for n in names], np.int64)),
-        }
+        data_vars["iteration"] = (
+            "time",
+            np.array([g.attrs["iteration"] for g in groups], np.int64),
+        )
+        data_vars["snapshot"] = ("time", np.array([int(n) for n in names], np.int64))
         for key in ("y_bottom", "y_top"):
             if groups and all(key in g.attrs for g in groups):
                 values = np.array([g.attrs[key] for g in groups], float)
                 data_vars[key] = xr.Variable("time", values, attrs=_attrs(key))
         coords: dict[str, Any] = {"time": xr.Variable("time", times, attrs=_attrs("time"))}
+        at_root = (
+            bool(groups)
+            and not _grouped_layout(f)
+            and SNAPSHOT_DIM in f
+            and len(f[SNAPSHOT_DIM]) >= len(groups)
+        )
 
-        def stored(name: str) -> list[np.ndarray] | None:
+        def root_var(name: str) -> bool:
+            return at_root and name in f and _first_dim(f[name]) == SNAPSHOT_DIM
+
+        def lazy(name: str) -> tuple[Any, dict[str, str]] | None:
+            """(dask array, attrs) of a field stored for every snapshot, else None."""
+            if not groups:
+                return None
+            if root_var(name):
+                ds = f[name]
+                shapes = [ds.shape[1:]] * len(groups)
+                rows: list[int | None] = list(range(len(groups)))
+            elif all(name in g for g in groups):
+                ds = groups[0][name]
+                shapes = [g[name].shape for g in groups]
+                rows = [None] * len(groups)
+            else:
+                return None
+            attrs = _attrs(name, _plain_attrs(ds))
+            return _lazy(str(path), names, name, shapes, ds.dtype, rows), attrs
+
+        def small(name: str) -> list[np.ndarray] | None:  # grid coordinates, read now
+            if root_var(name):
+                return list(f[name][: len(groups)])
+            if name == "grid_x" and root_var("grid_y") and "x" in f:
+                return [f["x"][()]] * len(groups)
             if not groups or not all(name in g for g in groups):
                 return None
             return [g[name][()] for g in groups]
 
-        def field_attrs(name: str) -> dict[str, str]:
-            return _attrs(name, {k: v for k, v in groups[0][name].attrs.items()})
-
-        grid_x, grid_y = stored("grid_x"), stored("grid_y")
-        for name in _GRID_FIELDS:
-            values = stored(name)
-            if values is None:
-                continue
-            data_vars[name] = xr.Variable(("time", "y", "x"), np.stack(values), field_attrs(name))
-        if grid_x is not None and any(n in data_vars for n in _GRID_FIELDS):
+        for name in GRID_FIELDS:
+            found = lazy(name)
+            if found is not None:
+                data_vars[name] = xr.Variable(("time", "y", "x"), found[0], found[1])
+        grid_x, grid_y = small("grid_x"), small("grid_y")
+        if grid_x is not None and grid_y is not None and any(n in data_vars for n in GRID_FIELDS):
             coords["x"] = xr.Variable("x", grid_x[0], _attrs("grid_x"))
             coords["y"] = xr.Variable("y", grid_y[0], _attrs("grid_y"))
             stacked_y = np.stack(grid_y)
@@ -154,31 +232,23 @@ def open_fields(directory: str | os.PathLike) -> Any:
                 coords["grid_y"] = xr.Variable(("time", "y"), stacked_y, _attrs("grid_y"))
 
         for name in _GRAIN_FIELDS:
-            values = stored(name)
-            if values is not None:
-                fill = -1 if np.issubdtype(values[0].dtype, np.integer) else np.nan
-                data_vars[name] = xr.Variable(
-                    ("time", "grain"), _pad(values, fill), field_attrs(name)
-                )
+            found = lazy(name)
+            if found is not None:
+                data_vars[name] = xr.Variable(("time", "grain"), *found)
         for name in _VECTOR_FIELDS:
-            values = stored(name)
-            if values is not None:
-                padded = _pad(values, np.nan)
+            found = lazy(name)
+            if found is not None:
                 for k, axis in enumerate("xy"):
-                    attrs = field_attrs(name)
+                    attrs = dict(found[1])
                     attrs["long_name"] += f", {axis} component"
                     data_vars[f"{name}_{axis}"] = xr.Variable(
-                        ("time", "grain"), padded[..., k], attrs
+                        ("time", "grain"), found[0][..., k], attrs
                     )
-        pairs = stored("contact_pairs")
-        if pairs is not None:
-            data_vars["contact_pairs"] = xr.Variable(
-                ("time", "contact", "end"), _pad(pairs, -1), field_attrs("contact_pairs")
-            )
+        found = lazy("contact_pairs")
+        if found is not None:
+            data_vars["contact_pairs"] = xr.Variable(("time", "contact", "end"), *found)
         for name in _CONTACT_FIELDS:
-            values = stored(name)
-            if values is not None:
-                data_vars[name] = xr.Variable(
-                    ("time", "contact"), _pad(values, np.nan), field_attrs(name)
-                )
+            found = lazy(name)
+            if found is not None:
+                data_vars[name] = xr.Variable(("time", "contact"), *found)
     return xr.Dataset(data_vars, coords=coords, attrs=_dataset_attrs(directory))
