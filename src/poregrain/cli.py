@@ -83,12 +83,25 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    from .write.lammps import export_lammps
     from .write.vtk import export_vtk
 
-    if not args.vtk:
-        raise PoregrainError("choose a format: --vtk")
-    paths = export_vtk(args.dir, out_dir=args.out)
-    print(f"{len(paths)} files written to {paths[0].parent if paths else args.out}")
+    if not (args.vtk or args.lammps):
+        raise PoregrainError("choose a format: --vtk and/or --lammps")
+    for chosen, export, folder in (
+        (args.vtk, export_vtk, "vtk"),
+        (args.lammps, export_lammps, "lammps"),
+    ):
+        if not chosen:
+            continue
+        out = args.out
+        if out is not None and args.vtk and args.lammps:
+            out = f"{out}/{folder}"
+        try:
+            paths = export(args.dir, out_dir=out)
+        except ValueError as error:  # e.g. no snapshots
+            raise PoregrainError(str(error)) from error
+        print(f"{len(paths)} files written to {paths[0].parent if paths else out}")
     return 0
 
 
@@ -136,7 +149,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("export", help="export a run for other tools")
     p.add_argument("dir")
     p.add_argument("--vtk", action="store_true", help="VTK files for ParaView")
-    p.add_argument("--out", help="output folder (default DIR/vtk)")
+    p.add_argument("--lammps", action="store_true", help="LAMMPS text dump of the grains for OVITO")
+    p.add_argument(
+        "--out", help="output folder (default DIR/vtk, DIR/lammps; both: OUT/vtk, OUT/lammps)"
+    )
     p.set_defaults(func=_cmd_export)
 
     for register in _registrations():
