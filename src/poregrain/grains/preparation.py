@@ -16,14 +16,21 @@ The ``"loose"`` variant (U14) then removes every free grain that has no contact.
 
 Packings are cached as ``.npz`` files keyed by every parameter that shapes them, so a layer
 is prepared once per machine and reused (``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
+A file is written through a unique temporary file and ``os.replace``, so a reader never
+sees a half-written one; processes preparing the same layer at once (``campaign
+--workers N`` on a cold cache) serialise on an ``fcntl.flock`` of ``<file>.lock``: the
+first computes it, the others wait and then read it. An unreadable cache file is computed
+again and replaced.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
-from collections.abc import Callable
+import tempfile
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -50,6 +57,78 @@ def cache_dir(path: str | os.PathLike | None = None) -> Path:
 def _key(params: dict) -> str:
     text = json.dumps(params, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@contextlib.contextmanager
+def _cache_lock(path: Path) -> Iterator[None]:
+    """Hold an exclusive ``flock`` on ``<path>.lock`` unless ``path`` already exists.
+
+    Where ``fcntl`` is missing (Windows) nothing is locked: two processes may then both
+    compute a layer, but the atomic replace still keeps every reader safe.
+    """
+    if path.exists():
+        yield
+        return
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "a") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+
+
+def _read_cache(path: Path, density: float) -> tuple[GrainState, Box, dict] | None:
+    """The cached layer at ``path``, or None if it is missing or unreadable."""
+    if not path.exists():
+        return None
+    try:
+        with np.load(path) as data:
+            blocks = data["blocks"]
+            state = GrainState(
+                data["position"],
+                np.zeros_like(data["position"]),
+                np.zeros(data["radius"].shape[0]),
+                data["radius"],
+                int(blocks[0]),
+                int(blocks[1]),
+                int(blocks[2]),
+                density,
+            )
+            b = data["box"]
+            box = Box(float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+            report = json.loads(str(data["report"]))
+    except Exception:  # truncated or foreign file: prepare the layer again
+        return None
+    report["cache"] = str(path)
+    report["from_cache"] = True
+    return state, box, report
+
+
+def _write_cache(path: Path, state: GrainState, box: Box, report: dict) -> None:
+    """Write the layer to ``path`` through a unique temporary file and ``os.replace``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".npz.tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.savez(
+                handle,
+                position=state.position,
+                radius=state.radius,
+                blocks=np.array([state.n_free, state.n_bottom, state.n_top]),
+                box=np.array([box.length, box.y_bottom, box.y_top, box.thickness]),
+                report=json.dumps(report),
+            )
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 def compact(
@@ -183,42 +262,19 @@ def prepare_layer(
         "material": asdict(replace(contact, friction=0.0)),
     }
     path = cache_dir(cache) / f"layer_{columns}x{rows}_{_key(params)}.npz"
-    if use_cache and path.exists():
-        data = np.load(path)
-        blocks = data["blocks"]
-        state = GrainState(
-            data["position"],
-            np.zeros_like(data["position"]),
-            np.zeros(data["radius"].shape[0]),
-            data["radius"],
-            int(blocks[0]),
-            int(blocks[1]),
-            int(blocks[2]),
-            contact.density,
-        )
-        b = data["box"]
-        box = Box(float(b[0]), float(b[1]), float(b[2]), float(b[3]))
-        report = json.loads(str(data["report"]))
-        report["cache"] = str(path)
-        report["from_cache"] = True
-    else:
-        state, box = loose_packing(columns, rows, diameter, seed, contact.density)
-        report = compact(state, box, contact, normal_stress, friction, progress=progress)
-        report["dense_porosity"] = report["porosity"]
-        if use_cache:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(".tmp.npz")
-            np.savez(
-                tmp,
-                position=state.position,
-                radius=state.radius,
-                blocks=np.array([state.n_free, state.n_bottom, state.n_top]),
-                box=np.array([box.length, box.y_bottom, box.y_top, box.thickness]),
-                report=json.dumps(report),
-            )
-            os.replace(tmp, path)
-        report["cache"] = str(path) if use_cache else ""
-        report["from_cache"] = False
+    # concurrent preparers of one layer: the first computes it, the others wait and read
+    with _cache_lock(path) if use_cache else contextlib.nullcontext():
+        cached = _read_cache(path, contact.density) if use_cache else None
+        if cached is not None:
+            state, box, report = cached
+        else:
+            state, box = loose_packing(columns, rows, diameter, seed, contact.density)
+            report = compact(state, box, contact, normal_stress, friction, progress=progress)
+            report["dense_porosity"] = report["porosity"]
+            if use_cache:
+                _write_cache(path, state, box, report)
+            report["cache"] = str(path) if use_cache else ""
+            report["from_cache"] = False
     if preparation == "loose":
         state = remove_rattlers(state, box, contact)
         report["removed_rattlers"] = int(columns * rows - state.n_free)

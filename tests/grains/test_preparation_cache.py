@@ -1,0 +1,58 @@
+"""The packing cache under concurrency: two processes preparing the same layer at once
+compute it once, and both get the same arrays; a damaged cache file is recomputed."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from pathlib import Path
+
+import numpy as np
+
+from poregrain.grains.preparation import prepare_layer
+
+LAYER = {"columns": 4, "rows": 3, "normal_stress": 2.4e6, "seed": 5}
+
+
+def _prepare(cache: str, barrier, out: str) -> None:
+    barrier.wait(timeout=120)  # both processes are imported and start together
+    state, box, report = prepare_layer(**LAYER, cache=cache)
+    np.savez(
+        out,
+        position=state.position,
+        radius=state.radius,
+        box=np.array([box.length, box.y_bottom, box.y_top]),
+        from_cache=np.array(report["from_cache"]),
+    )
+
+
+def test_two_processes_prepare_one_layer_once(tmp_path):
+    cache = tmp_path / "cache"
+    ctx = mp.get_context("spawn")
+    barrier = ctx.Barrier(2)
+    outs = [str(tmp_path / f"result{i}.npz") for i in range(2)]
+    procs = [ctx.Process(target=_prepare, args=(str(cache), barrier, o)) for o in outs]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(timeout=300)
+        assert p.exitcode == 0
+    a, b = (np.load(o) for o in outs)
+    # exactly one computed the layer, the other waited for the lock and read it
+    assert sorted([bool(a["from_cache"]), bool(b["from_cache"])]) == [False, True]
+    for key in ("position", "radius", "box"):
+        np.testing.assert_array_equal(a[key], b[key])
+    files = sorted(p.name for p in cache.iterdir())
+    assert len([f for f in files if f.endswith(".npz")]) == 1, files  # no temporary left
+    assert not [f for f in files if f.endswith(".tmp")], files
+
+
+def test_damaged_cache_file_is_prepared_again(tmp_path):
+    state, _, report = prepare_layer(**LAYER, cache=tmp_path)
+    assert not report["from_cache"]
+    path = Path(report["cache"])
+    path.write_bytes(path.read_bytes()[:100])  # truncated, as by a crash of an old writer
+    again, _, report = prepare_layer(**LAYER, cache=tmp_path)
+    assert not report["from_cache"]
+    np.testing.assert_array_equal(again.position, state.position)
+    _, _, report = prepare_layer(**LAYER, cache=tmp_path)
+    assert report["from_cache"]
