@@ -410,8 +410,12 @@ class CoupledFluid:
     # ------------------------------------------------------------ measurements
     def diagnostics(self) -> dict[str, float]:
         d = self.field.diagnostics()
+        P = self.field.pressure
+        ny = P.shape[0]  # rows 0 and ny-1 on the wall lines: the centre is row (ny-1)/2
+        centre = 0.5 * (float(P[(ny - 1) // 2].mean()) + float(P[ny // 2].mean()))
         return {
             "pressure_mean": d["pressure_mean"],
+            "pressure_centre": centre,
             "pressure_min": d["pressure_min"],
             "pressure_max": d["pressure_max"],
             "porosity_rate": d["porosity_rate_mean"],

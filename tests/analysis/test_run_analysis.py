@@ -133,7 +133,7 @@ def test_pearson_and_fit_exact() -> None:
 
 
 def test_rate_follows_pressure_exactly(drained_run: Path) -> None:
-    result = ra.analyze_run(drained_run)
+    result = ra.analyze_run(drained_run, rate_source="model")
     corr = result["correlations"]
     assert corr["rate_source"] == "model"
     assert corr["r_rate"] == pytest.approx(-1.0, abs=1e-12)  # P̄ = −c dΦ/dt
@@ -144,7 +144,7 @@ def test_rate_follows_pressure_exactly(drained_run: Path) -> None:
 
 
 def test_extremum_slope_exact(drained_run: Path) -> None:
-    s = ra.analyze_run(drained_run)["extremum_slope"]
+    s = ra.analyze_run(drained_run, rate_source="model")["extremum_slope"]
     assert s["source"] == "timeseries"
     assert s["slope"] == pytest.approx(5.0e4, rel=1e-10)
     assert s["intercept"] == pytest.approx(0.0, abs=1e-6)
@@ -160,7 +160,7 @@ def test_extremum_slope_exact(drained_run: Path) -> None:
 
 
 def test_profiles_match_eq36(drained_run: Path) -> None:
-    profiles = ra.analyze_run(drained_run)["profiles"]
+    profiles = ra.analyze_run(drained_run, rate_source="model")["profiles"]
     assert len(profiles) == 3
     for prof in profiles:
         assert prof["zeta"] == pytest.approx(ZETA)
@@ -288,7 +288,7 @@ def test_real_run(tiny_run: Path) -> None:
     data = json.loads(path.read_text())
     p = data["parameters"]
     assert p["drained"] and p["sigma_n"] == 2.4e6
-    assert p["k0"] == pytest.approx(carman_kozeny(0.2, 4.6e-11))
+    assert p["k0"] == pytest.approx(carman_kozeny(0.2, 4.6e-16))  # the demo preset's k_c
     assert 0.002 < p["zeta"] < 0.005  # 6 rows of 1 mm grains, half of it
     assert data["correlations"]["n"] > 50
     assert -1.0 <= data["correlations"]["r_rate"] <= 1.0

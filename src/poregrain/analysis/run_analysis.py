@@ -152,31 +152,48 @@ def _moving_average(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def porosity_rate(
-    ts: Mapping[str, np.ndarray], source: str = "auto", window: float | None = None
+    ts: Mapping[str, np.ndarray],
+    source: str = "auto",
+    window: float | None = None,
+    params: Mapping[str, Any] | None = None,
 ) -> tuple[np.ndarray, str]:
     """dΦ̄/dt [1/s] at the time-series rows.
 
     Args:
         ts: time series (:func:`poregrain.write.hdf5.read_timeseries`).
-        source: ``"model"`` — the model's own ``porosity_rate`` (the mean dΦ/dt the fluid was
-            forced with over its last solve, Eq. 15); ``"derivative"`` — the time derivative
-            of the layer porosity Φ̄ after a centred moving average over ``window`` seconds
-            (default 2 % of the run, as the time-series figure); ``"auto"`` — ``"model"``
-            when stored, else ``"derivative"``.
-        window: smoothing width [s] for ``"derivative"``.
+        source: ``"window"`` — the centred change of the layer porosity Φ̄ over a window
+            of ``window`` seconds (:func:`poregrain.analysis.drained.windowed_rate`; default
+            :func:`poregrain.analysis.drained.default_window`, 2.78 τ1 of the layer from
+            ``params``); ``"model"`` — the model's own ``porosity_rate`` (the mean dΦ/dt the
+            fluid was forced with over its last solve, Eq. 15: one solve, ≈ µs, dominated by
+            the layer's elastic breathing); ``"derivative"`` — the time derivative of Φ̄
+            after a centred moving average over ``window`` seconds (default 2 % of the run);
+            ``"auto"`` — ``"window"``.
+        window: the window [s] of ``"window"`` / ``"derivative"``.
+        params: :func:`run_parameters` (for the default window).
 
     Returns:
-        (rate, source used).
+        (rate, source used): for ``"window"`` the source names the window, e.g.
+        ``"window 6.32e-04 s = 2.78 tau1 (tau1 = 2.27e-04 s)"``.
     """
+    from poregrain.analysis.drained import default_window, windowed_rate
+
     time = np.asarray(ts["time"], dtype=float)
     if source == "auto":
-        stored = ts.get("porosity_rate")
-        source = "model" if stored is not None and np.isfinite(stored[1:]).any() else "derivative"
+        source = "window"
     if source == "model":
         return np.asarray(ts["porosity_rate"], dtype=float), "model"
-    if source != "derivative":
-        raise ValueError(f"source must be 'auto', 'model' or 'derivative', not {source!r}")
     phi = np.asarray(ts["porosity"], dtype=float)
+    if source == "window":
+        if window is None:
+            window, text = default_window(params or {}, time)
+        else:
+            text = f"window {window:.3g} s (given)"
+        return windowed_rate(time, phi, window), text
+    if source != "derivative":
+        raise ValueError(
+            f"source must be 'auto', 'window', 'model' or 'derivative', not {source!r}"
+        )
     if time.size < 3:
         return np.zeros_like(phi), "derivative"
     span = time[-1] - time[0]
@@ -280,31 +297,40 @@ def _shearing(ts: Mapping[str, np.ndarray]) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- measurements
 def correlations(
-    ts: Mapping[str, np.ndarray], rate_source: str = "auto", t_min: float = 0.0
+    ts: Mapping[str, np.ndarray],
+    rate_source: str = "auto",
+    t_min: float = 0.0,
+    params: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Pearson r of P̄ with dΦ/dt and with Φ̄ (Goren et al. 2011, Figs. 9, 10, 15a–b).
 
     Rows with t ≤ t0 (the initial state) or t < ``t_min`` [s] are left out.
 
     Returns:
-        ``r_rate`` = r(P̄, dΦ/dt) (Eq. 36 predicts −1), ``r_porosity`` = r(P̄, Φ̄) (Eq. 34
-        predicts −1), ``r_rate_derivative`` (dΦ/dt from the smoothed Φ̄ whatever the
-        source), ``rate_source``, ``dominant`` (``"rate"``, ``"porosity"`` or None), and ``n``.
-        All NaN without a fluid.
+        ``r_rate`` = r(P̄, dΦ/dt) (Eq. 36 predicts −1; dΦ/dt by :func:`porosity_rate`, by
+        default over the layer's window), ``r_porosity`` = r(P̄, Φ̄) (Eq. 34 predicts −1),
+        ``r_rate_derivative`` (dΦ/dt from the smoothed Φ̄ whatever the source),
+        ``r_rate_model`` (the one-solve rate the fluid was forced with, when stored),
+        ``rate_source`` (names the window), ``dominant`` (``"rate"``, ``"porosity"`` or
+        None), and ``n``. All NaN without a fluid.
     """
     out: dict[str, Any] = {
         "r_rate": math.nan,
         "r_porosity": math.nan,
         "r_rate_derivative": math.nan,
+        "r_rate_model": math.nan,
         "rate_source": None,
         "dominant": None,
         "n": 0,
     }
     if "pressure_mean" not in ts:
         return out
-    rate, used = porosity_rate(ts, rate_source)
+    rate, used = porosity_rate(ts, rate_source, params=params)
     deriv, _ = porosity_rate(ts, "derivative")
     keep = _shearing(ts) & (np.asarray(ts["time"]) >= t_min)
+    if "porosity_rate" in ts:
+        model_rate = np.asarray(ts["porosity_rate"], dtype=float)
+        out["r_rate_model"] = pearson(np.asarray(ts["pressure_mean"])[keep], model_rate[keep])
     p = np.asarray(ts["pressure_mean"], dtype=float)[keep]
     out["rate_source"] = used
     out["r_rate"] = pearson(p, rate[keep])
@@ -357,7 +383,11 @@ def extremum_slope(
         model's steady drained solution, keeping Eq. 47's 1/(1−Φ)); the ratios
         slope/prediction; and the same for the mean pressure P̄, whose Eq. 36 prediction is
         2/3 of the centre value: ``mean_slope``, ``mean_predicted_eq36`` = ηζ²/(3k0),
-        ``mean_predicted_model``. Note: noise in dΦ/dt biases the least-squares slope low.
+        ``mean_predicted_model``. Noise in dΦ/dt biases the least-squares slope low, so the
+        regression-dilution bracket is given too: ``slope_upper`` = slope/r² [Pa s],
+        ``ratio_eq36_stderr``, ``ratio_eq36_upper``, and under ``fits`` the extremum, P̄
+        and centre-row (``pressure_centre``) slopes, each against its own Eq. 36
+        prediction (:func:`poregrain.analysis.drained.slopes`).
     """
     out: dict[str, Any] = {"source": None, "rate_source": None}
     eta, k0, zeta = params.get("eta"), params.get("k0"), params.get("zeta")
@@ -370,13 +400,20 @@ def extremum_slope(
     out.update(predicted_eq36=pred, predicted_model=pred_model)
     if "pressure_mean" not in ts and directory is None:
         return out
-    rate, used = porosity_rate(ts, rate_source)
+    rate, used = porosity_rate(ts, rate_source, params=params)
     out["rate_source"] = used
-    keep = _shearing(ts)
+    keep = _shearing(ts) & np.isfinite(rate)
     time = np.asarray(ts["time"], dtype=float)
     if "pressure_max" in ts and "pressure_min" in ts:
         x, y = -rate[keep], pressure_extremum(ts)[keep]
         out["source"] = "timeseries"
+        from poregrain.analysis.drained import slopes
+
+        out["fits"] = slopes(ts, params, rate, keep)
+        ext = out["fits"].get("extremum", {})
+        out["slope_upper"] = ext.get("slope_upper", math.nan)
+        out["ratio_eq36_stderr"] = ext.get("ratio_stderr", math.nan)
+        out["ratio_eq36_upper"] = ext.get("ratio_upper", math.nan)
     elif directory is not None:
         t_snap, y = _snapshot_extrema(Path(directory))
         x = -np.interp(t_snap, time, rate)
@@ -479,7 +516,7 @@ def pressure_profiles(
 
     directory = Path(directory)
     time = np.asarray(ts["time"], dtype=float)
-    rate, _ = porosity_rate(ts, rate_source)
+    rate, _ = porosity_rate(ts, rate_source, params=params)
     keep = np.isfinite(rate)
     eta, k0 = params.get("eta", math.nan), params.get("k0", math.nan)
     phi = params.get("phi_mean", math.nan)
@@ -650,7 +687,10 @@ def analyze_run(
 
     Returns:
         ``{"run", "directory", "parameters", "correlations", "extremum_slope",
-        "undrained", "profiles", "liquefaction", "steady", "figures"}``.
+        "window_scan", "transfer_function", "undrained", "profiles", "liquefaction",
+        "steady", "figures"}``; ``liquefaction`` holds the events by the sustained
+        criterion (:func:`poregrain.analysis.drained.sustained_events`) and, under
+        ``raw``, every μ_a ≤ 0 dip (:func:`liquefaction_events`).
 
     Raises:
         FileNotFoundError: no ``output.h5`` in ``directory``.
@@ -664,16 +704,28 @@ def analyze_run(
     ts = read_timeseries(path)
     if "time" not in ts or ts["time"].size == 0:
         raise ValueError(f"{path} holds no time-series rows")
+    from poregrain.analysis.drained import (
+        drainage_time,
+        sustained_events,
+        transfer_function,
+        window_scan,
+    )
+
     params = run_parameters(_config(root), ts)
+    params["tau1"] = drainage_time(params)
+    liquefaction = sustained_events(ts, params)
+    liquefaction["raw"] = liquefaction_events(ts, params)
     result: dict[str, Any] = {
         "run": root.name,
         "directory": str(root),
         "parameters": params,
-        "correlations": correlations(ts, rate_source),
+        "correlations": correlations(ts, rate_source, params=params),
         "extremum_slope": extremum_slope(ts, params, rate_source, directory=root),
+        "window_scan": window_scan(ts, params),
+        "transfer_function": transfer_function(ts, params),
         "undrained": undrained_response(ts, params),
         "profiles": pressure_profiles(root, ts, params, rate_source),
-        "liquefaction": liquefaction_events(ts, params),
+        "liquefaction": liquefaction,
         "steady": steady_state(ts, params),
         "figures": [],
     }
@@ -776,7 +828,7 @@ def plot_analysis(
     live = _shearing(ts)
     paths: list[Path] = []
     has_p = "pressure_mean" in ts
-    rate, used = porosity_rate(ts, "auto")
+    rate, used = porosity_rate(ts, "auto", params=params)
     p_mpa = np.asarray(ts.get("pressure_mean", np.zeros_like(time)), dtype=float) * 1e-6
 
     if has_p:

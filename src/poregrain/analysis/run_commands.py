@@ -47,14 +47,32 @@ def summary_text(result: dict[str, Any]) -> str:
             f"{_fmt(s.get('ratio_eq36'))}), with 1/(1-Phi) = {_fmt(s.get('predicted_model'))} "
             f"(ratio {_fmt(s.get('ratio_model'))})"
         )
+        if math.isfinite(s.get("slope_upper") or math.nan):
+            lines.append(
+                f"  ratio {_fmt(s.get('ratio_eq36'))} +- {_fmt(s.get('ratio_eq36_stderr'))}"
+                f" (s.e.), regression-dilution bracket up to {_fmt(s.get('ratio_eq36_upper'))}"
+                f"; P mean slope ratio to eta zeta^2/(3 k0): {_fmt(s.get('mean_ratio_eq36'))}"
+            )
+        tf = result.get("transfer_function") or {}
+        band = tf.get("low_band") or {}
+        if band.get("n_bins"):
+            lines.append(
+                f"transfer P <- -dPhi/dt below {_fmt(band['max_frequency'])} Hz: gain "
+                f"{_fmt(band['gain_ratio_median'])}x the drained-layer theory, coherence "
+                f"{_fmt(band['coherence_mean'], '.2f')} ({band['n_bins']} bins)"
+            )
         if "slope" in u:
             lines.append(
                 f"dP vs -dPhi: slope {_fmt(u['slope'])} Pa; Eq. 34 1/(beta Phi0 (1-Phi0)) = "
                 f"{_fmt(u['predicted'])} (ratio {_fmt(u['ratio'])})"
             )
+    crit = liq.get("criterion") or {}
+    raw = liq.get("raw") or {}
     lines.append(
-        f"liquefaction (mu_a <= 0): {liq['count']} event(s), "
-        f"{_fmt(liq['total_duration'])} s in all; min mu_a = {_fmt(liq['friction_min'])}"
+        f"liquefaction events (mu_a <= {_fmt(crit.get('friction', 0.0))} over "
+        f">= {_fmt(crit.get('duration'))} s, contacts <= {_fmt(crit.get('contact_share'))} "
+        f"sigma_n): {liq['count']}, {_fmt(liq['total_duration'])} s in all; raw mu_a <= 0 "
+        f"dips: {raw.get('count', 'n/a')}; min mu_a = {_fmt(liq['friction_min'])}"
     )
     for ev in liq["events"][:5]:
         lines.append(
