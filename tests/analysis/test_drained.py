@@ -193,3 +193,46 @@ def test_sustained_events_on_coarse_output_need_several_rows() -> None:
     ts = {"time": t, "friction": mu, "normal_stress": np.zeros(t.size)}
     out = dr.sustained_events(ts, _params())
     assert out["count"] == 1 and out["events"][0]["n_rows"] == 4
+
+
+def test_analyze_run_reports_window_scan_and_transfer(tmp_path) -> None:
+    import json
+
+    import h5py
+
+    from poregrain.analysis.dimensionless import carman_kozeny
+    from poregrain.analysis.run_analysis import analyze_run
+
+    ts = _forced_layer(0.1, 1e-5, seed=2)
+    ts["wall_height"] = np.full(ts["time"].size, 2 * ZETA)
+    ts["friction"] = np.full(ts["time"].size, 0.4)
+    ts["normal_stress"] = np.full(ts["time"].size, 2.4e6)
+    config = {
+        "run": {"duration": 0.1},
+        "walls": {"normal_stress": 2.4e6, "shear_velocity": 0.76},
+        "fluid": {
+            "enabled": True,
+            "bottom": "drained",
+            "top": "drained",
+            "viscosity": ETA,
+            "compressibility": BETA,
+            "permeability_prefactor": K / carman_kozeny(0.2, 1.0),
+        },
+    }
+    with h5py.File(tmp_path / "output.h5", "w") as f:
+        f.attrs["format"] = "poregrain-output-1"
+        f.attrs["config"] = json.dumps(config)
+        f.attrs["units"] = "{}"
+        group = f.create_group("timeseries")
+        for name, values in ts.items():
+            group[name] = values
+        f.create_group("snapshots")
+    result = analyze_run(tmp_path, figures=True)
+    assert result["correlations"]["rate_source"].startswith("window")
+    assert result["correlations"]["r_rate"] < -0.5
+    assert result["transfer_function"]["low_band"]["gain_ratio_median"] == pytest.approx(
+        1.0, abs=0.1
+    )
+    assert len(result["window_scan"]["window"]) >= 10
+    names = {p.rsplit("/", 1)[-1] for p in result["figures"]}
+    assert {"analysis_window_scan.png", "analysis_transfer.png"} <= names

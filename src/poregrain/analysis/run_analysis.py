@@ -815,6 +815,7 @@ def plot_analysis(
     corrected lines, Fig. 18), ``analysis_undrained.png`` (ΔP̄ vs −ΔΦ with Eq. 34, Figs. 15d,
     16c; undrained runs), ``analysis_profiles.png`` (P(y) vs Eq. 36, Fig. 19; drained),
     ``analysis_friction.png`` (μ_a and P̄, events shaded, Figs. 11, 13),
+    ``analysis_window_scan.png`` and ``analysis_transfer.png`` (:mod:`poregrain.plot.drained`),
     ``analysis_snapshots.png`` (Figs. 12, 14, 17).
     """
     from poregrain.plot._common import new_figure, save
@@ -931,6 +932,14 @@ def plot_analysis(
             twin.invert_yaxis()
         paths.append(save(fig, fig_dir / "analysis_friction.png", dpi=dpi))
 
+    if (result.get("window_scan") or {}).get("window"):
+        from poregrain.plot.drained import plot_window_scan
+
+        paths.append(save(plot_window_scan(result), fig_dir / "analysis_window_scan.png", dpi=dpi))
+    if (result.get("transfer_function") or {}).get("frequency") is not None:
+        from poregrain.plot.drained import plot_transfer
+
+        paths.append(save(plot_transfer(result), fig_dir / "analysis_transfer.png", dpi=dpi))
     paths.extend(_plot_event_snapshots(root, result["liquefaction"], dpi))
     return paths
 
