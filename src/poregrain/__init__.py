@@ -15,16 +15,30 @@ Example (a small dry shear; the names are the ones the CLI builds)::
     sim.run()
 """
 
-__version__ = "0.1.0"
 
-import os as _os  # noqa: E402
+def _package_version() -> str:
+    """The installed distribution's version (pyproject.toml is the one source)."""
+    from importlib.metadata import PackageNotFoundError, version
 
-# The multi-threaded kernels open one parallel region per chunk of steps (between neighbour-
-# list rebuilds); OpenMP threads that spin between regions instead of sleeping are measured
-# ≈ 10 % faster there (and 6× faster for the two-region fallback kernels). The price: after
-# a multi-threaded run the idle threads keep spinning. Set OMP_WAIT_POLICY=PASSIVE before
-# importing poregrain to give the cores back. Only effective if numba is not imported yet.
-_os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
+    try:
+        return version("poregrain")
+    except PackageNotFoundError:  # an uninstalled source tree: read its pyproject.toml
+        import tomllib
+        from pathlib import Path
+
+        pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
+        try:
+            return str(tomllib.loads(pyproject.read_text())["project"]["version"])
+        except (OSError, KeyError, ValueError):
+            return "0+unknown"
+
+
+__version__ = _package_version()
+
+# OMP_WAIT_POLICY is not set here: importing poregrain leaves the environment alone. The
+# runner (poregrain run, the campaign, poregrain bench) sets OMP_WAIT_POLICY=ACTIVE for
+# run.parallel runs before the first Model starts Numba's threads; see docs/user_guide.md
+# ("Using all cores") for Python users.
 
 from .fluid.boundary_conditions import Drained, PartiallyDrained, Undrained  # noqa: E402
 from .fluid.pore_fluid import PoreFluid  # noqa: E402
