@@ -48,7 +48,7 @@ def test_unstable_run_stops_with_diagnosis_and_keeps_output(tmp_path, capsys):
             "--no-figures",
         ]
     )
-    assert code == 2
+    assert code == 3  # numerical instability, not bad input
     err = capsys.readouterr().err
     assert "step" in err and ("time step" in err or "dt" in err)
     ts = read_timeseries(out)  # the output file stays readable

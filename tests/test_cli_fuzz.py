@@ -87,7 +87,9 @@ def test_random_overrides_never_traceback(tmp_path_factory, capsys, pairs):
         args += ["--set", f"{key}={_fmt(value)}"]
     code = main(args)
     captured = capsys.readouterr()
-    assert code in (0, 2)
+    assert code in (0, 2, 3)  # done, bad input, numerically unstable
     assert "Traceback" not in captured.err
     if code == 2:
         assert "error:" in captured.err
+    if code == 3:
+        assert "numerically unstable" in captured.err

@@ -78,6 +78,8 @@ def _interrupt(tmp: Path, sig: int) -> Path:
     assert proc.poll() is None, "run finished before it could be interrupted"
     proc.send_signal(sig)
     proc.wait(timeout=60)
+    # the documented exit status: SIGTERM → 143 (128 + 15); SIGKILL cannot be caught
+    assert proc.returncode == (143 if sig == signal.SIGTERM else -signal.SIGKILL)
     assert not (out / "summary.json").exists()
     return out
 

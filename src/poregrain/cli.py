@@ -10,22 +10,43 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
 from collections.abc import Sequence
+from pathlib import Path
 
 from . import __version__
-from .errors import PoregrainError
+from .errors import ConfigError, InstabilityError, PoregrainError
+
+#: Exit statuses of every subcommand (docs/user_guide.md, "Exit codes").
+EXIT_OK = 0  # done (also: a resumed run that was already complete)
+EXIT_INTERNAL = 1  # an internal error (a bug: the traceback is printed)
+EXIT_BAD_INPUT = 2  # bad input: configuration, arguments, files, run folder, memory
+EXIT_UNSTABLE = 3  # the run went numerically unstable (the diagnosis is printed)
+EXIT_SIGINT = 130  # interrupted by SIGINT (Ctrl-C), 128 + 2
+EXIT_SIGTERM = 143  # terminated by SIGTERM, 128 + 15
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .config import load_config
-    from .runner import run_case
+    from .runner import prepare_run_folder, run_case
 
     if args.resume:
-        config = None
         out = args.resume
+        if args.out and Path(args.out).resolve() != Path(args.resume).resolve():
+            raise ConfigError(
+                f"--resume {args.resume} names the run folder; drop --out {args.out}", "out"
+            )
+        prepare_run_folder(out, resume=True)
+        if args.config or args.preset:
+            config = load_config(args.config, preset=args.preset, overrides=args.set or [])
+        elif args.set:
+            config = load_config(Path(out) / "config.toml", overrides=args.set)
+        else:
+            config = None  # the folder's config.toml
     else:
         config = load_config(args.config, preset=args.preset, overrides=args.set or [])
         out = args.out or f"runs/{args.preset or 'default'}"
+        prepare_run_folder(out, overwrite=args.overwrite)
     summary = run_case(
         config,
         out,
@@ -33,8 +54,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         progress=False if args.no_progress else None,
         figures=not args.no_figures,
     )
-    head = summary.get("headline", summary.get("steady", {}))
     print(f"run folder: {out}")
+    if summary.get("already_complete"):
+        print(
+            f"already complete: {summary.get('stop_reason')} at "
+            f"t = {summary.get('simulated_time', float('nan')):.4g} s; nothing was run"
+        )
+        return 0
+    head = summary.get("headline", summary.get("steady", {}))
     print(
         f"stopped: {summary['stop_reason']} at t = {summary['simulated_time']:.4g} s after "
         f"{summary['steps']} steps ({summary['wall_time_s']:.1f} s, "
@@ -60,7 +87,9 @@ def _cmd_presets(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import format_bench, run_bench
+    from .runner import use_wait_policy
 
+    use_wait_policy(True)  # the bench times the parallel kernels too
     result = run_bench(steps=args.steps, coupled=not args.dry_only, rows=args.rows)
     print(json.dumps(result, indent=2) if args.json else format_bench(result))
     return 0
@@ -120,7 +149,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a value, e.g. --set walls.normal_stress=5e6 (repeatable)",
     )
     p.add_argument("--out", help="run folder (default runs/<preset>)")
-    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint")
+    p.add_argument(
+        "--resume",
+        metavar="DIR",
+        help="continue the run in DIR from its checkpoint (--set may change run.duration, "
+        "run.wall_time_limit, ...; a finished run is left alone)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="clear a non-empty --out folder holding a previous run first",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-figures", action="store_true", help="skip the figures at the end")
     p.set_defaults(func=_cmd_run)
@@ -180,24 +219,48 @@ def _registrations():
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (see the ``EXIT_*`` constants)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command == "run" and not args.config and not args.preset and not args.resume:
         args.preset = "demo"
+    if args.command == "run" and args.resume and args.overwrite:
+        parser.error("--resume and --overwrite exclude each other")
+    name = f"poregrain {args.command}"
     try:
         return int(args.func(args) or 0)
-    except PoregrainError as err:
-        print(f"poregrain {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except ValueError as err:  # parameter classes raise ValueError naming the field
-        print(f"poregrain {args.command}: error: {err}", file=sys.stderr)
-        return 2
+    except InstabilityError as err:
+        notes = "".join(f"\n  {note}" for note in getattr(err, "__notes__", ()))
+        print(f"{name}: numerically unstable: {err}{notes}", file=sys.stderr)
+        return EXIT_UNSTABLE
+    except (PoregrainError, ValueError) as err:  # parameter classes raise ValueError
+        print(f"{name}: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (FileNotFoundError, NotADirectoryError, IsADirectoryError, FileExistsError) as err:
+        print(f"{name}: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError as err:
+        print(f"{name}: error: out of memory ({err or 'allocation failed'})", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        said = "; a checkpoint was written (resume with --resume)" if args.command == "run" else ""
+        print(f"{name}: interrupted (SIGINT){said}", file=sys.stderr)
+        return EXIT_SIGINT
+    except SystemExit as stop:
+        if stop.code == EXIT_SIGTERM:
+            said = (
+                "; a checkpoint was written (resume with --resume)" if args.command == "run" else ""
+            )
+            print(f"{name}: terminated (SIGTERM){said}", file=sys.stderr)
+        raise
+    except Exception as err:
+        traceback.print_exc()
         print(
-            "poregrain: interrupted; a checkpoint was written (resume with --resume)",
+            f"{name}: internal error ({type(err).__name__}: {err}); this is a bug, please "
+            "report it with the traceback above",
             file=sys.stderr,
         )
-        return 130
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -8,13 +8,32 @@ bar — run it, and write ``summary.json`` and the figures.
 
 Run folder layout: ``config.toml`` (resolved configuration), ``output.h5`` (time series and
 snapshots, see docs/output.md), ``checkpoints/``, ``summary.json``, ``figures/``.
+
+Safety (what ``poregrain run`` does, and a Python user can do the same):
+
+* :func:`prepare_run_folder` refuses a non-empty ``--out`` unless ``overwrite`` (which
+  clears it first) or ``resume``; ``--out`` naming a file is refused. :func:`run_case` itself
+  reuses an existing folder (the campaign and the sweeps decide themselves what a folder
+  holds, through :func:`poregrain.campaign.plan_run`).
+* Every checkpoint carries a *fingerprint* of the resolved configuration
+  (:func:`config_fingerprint`: SHA-256 over every key except :data:`RESUMABLE_KEYS`, which
+  may change between the legs of a run); a resume whose configuration differs from the
+  checkpoint's (or from the folder's ``config.toml``) in any other key is refused with a
+  message naming the keys.
+* Resuming a finished run (``summary.json``: ``stop_reason == "stop_time"`` at the
+  configured ``run.duration``) does nothing and returns its summary with
+  ``already_complete = True``.
+* :func:`check_memory` refuses, before anything is allocated, a layer whose estimated memory
+  (:func:`estimate_memory`) exceeds the machine's available memory.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
+import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -30,6 +49,263 @@ from .model import Model, time_step
 from .walls.shear_walls import ShearWalls
 
 RUN_FILES = ("config.toml", "output.h5", "summary.json")
+
+#: Configuration keys left out of the fingerprint: they may change between the legs of one
+#: run (``--resume DIR --set run.duration=...`` extends a run; a requeued job may get
+#: another wall-time limit) without changing the physics or the schedule of the output.
+RESUMABLE_KEYS: tuple[str, ...] = (
+    "run.duration",
+    "run.wall_time_limit",
+    "run.checkpoint_interval",
+    "run.progress",
+    "run.steady_from",
+    "layer.packing_cache",
+)
+
+#: Rough memory of the model per grain [bytes] (state, forces, neighbour pairs, contact
+#: history, preparation), measured ≈ 1.6 kB on a 12x40 layer and rounded up; plus per
+#: Numba thread and grain 24 bytes of block sums, and per fluid cell 512 bytes.
+BYTES_PER_GRAIN = 2048
+BYTES_PER_GRAIN_THREAD = 24
+BYTES_PER_FLUID_CELL = 512
+BASE_BYTES = 64 * 2**20
+
+
+def _flatten(config: Any) -> dict[str, Any]:
+    data = config.to_dict() if hasattr(config, "to_dict") else config
+    return {
+        f"{section}.{key}": value
+        for section, values in data.items()
+        if isinstance(values, dict)
+        for key, value in values.items()
+    }
+
+
+def fingerprinted(config: Any) -> dict[str, Any]:
+    """The ``section.key → value`` items of ``config`` that its fingerprint covers."""
+    return {k: v for k, v in sorted(_flatten(config).items()) if k not in RESUMABLE_KEYS}
+
+
+def config_fingerprint(config: Any) -> str:
+    """SHA-256 (hex) of the resolved configuration without :data:`RESUMABLE_KEYS`.
+
+    Args:
+        config: a :class:`poregrain.config.Config` or its ``to_dict()``.
+
+    Example:
+        >>> from poregrain.config import load_config
+        >>> a = load_config(preset="demo")
+        >>> config_fingerprint(a) == config_fingerprint(
+        ...     load_config(preset="demo", overrides=["run.duration=1.0"]))
+        True
+        >>> config_fingerprint(a) == config_fingerprint(
+        ...     load_config(preset="demo", overrides=["walls.normal_stress=1e6"]))
+        False
+    """
+    text = json.dumps(fingerprinted(config), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def fingerprint_differences(stored: Any, requested: Any) -> list[str]:
+    """``"key: stored X, requested Y"`` for each fingerprinted key that differs.
+
+    Args:
+        stored, requested: configurations, their ``to_dict()``, or already flat
+            ``{"section.key": value}`` mappings (as kept in a checkpoint).
+    """
+
+    def flat(config: Any) -> dict[str, Any]:
+        if isinstance(config, dict) and all("." in k for k in config):
+            return {k: v for k, v in config.items() if k not in RESUMABLE_KEYS}
+        return fingerprinted(config)
+
+    a, b = flat(stored), flat(requested)
+    return [
+        f"{key}: stored {a.get(key)!r}, requested {b.get(key)!r}"
+        for key in sorted(set(a) | set(b))
+        if a.get(key) != b.get(key)
+    ]
+
+
+def _refuse_differences(diff: list[str], what: str, out: Path) -> None:
+    if diff:
+        shown = "; ".join(diff[:4]) + (f"; and {len(diff) - 4} more" if len(diff) > 4 else "")
+        raise ConfigError(
+            f"cannot resume {out}: the configuration differs from {what} in "
+            f"{len(diff)} key{'s' if len(diff) > 1 else ''} ({shown}); only "
+            f"{', '.join(RESUMABLE_KEYS)} may change on resume",
+            "resume",
+            str(out),
+        )
+
+
+def prepare_run_folder(
+    out: str | os.PathLike, resume: bool = False, overwrite: bool = False
+) -> Path:
+    """Check (and with ``overwrite`` clear) the run folder ``out`` before a run.
+
+    A fresh run needs a missing or empty folder; ``overwrite`` clears a folder that holds a
+    poregrain run (any of ``config.toml``, ``output.h5``, ``summary.json``,
+    ``checkpoints/``) and refuses to clear anything else; ``resume`` needs the folder's
+    ``config.toml``.
+
+    Returns:
+        ``Path(out)``.
+
+    Raises:
+        ConfigError: ``out`` is a file, or is not empty (without ``overwrite``/``resume``),
+            or holds no run to resume or to overwrite.
+    """
+    path = Path(out)
+    if resume and overwrite:
+        raise ConfigError("--resume and --overwrite exclude each other", "overwrite", True)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"--out {path} is a file, not a folder", "out", str(path))
+    if resume:
+        if not (path / "config.toml").is_file():
+            raise ConfigError(
+                f"cannot resume {path}: it holds no config.toml (not a run folder)",
+                "resume",
+                str(path),
+            )
+        return path
+    if not path.is_dir():
+        return path
+    entries = sorted(p.name for p in path.iterdir())
+    if not entries:
+        return path
+    shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
+    if not overwrite:
+        raise ConfigError(
+            f"run folder {path} is not empty ({shown}); use --overwrite to replace it, "
+            f"--resume {path} to continue it, or another --out",
+            "out",
+            str(path),
+        )
+    if not any((path / name).exists() for name in (*RUN_FILES, "checkpoints")):
+        raise ConfigError(
+            f"not clearing {path}: it holds files ({shown}) but no poregrain run "
+            "(config.toml, output.h5, summary.json or checkpoints/); choose another --out",
+            "out",
+            str(path),
+        )
+    for entry in path.iterdir():
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
+    return path
+
+
+def available_memory() -> int | None:
+    """Memory a new allocation can use now [bytes]: ``MemAvailable`` of ``/proc/meminfo``
+    (or ``os.sysconf`` available pages), capped by a cgroup v2 limit; None if unknown."""
+    found: list[int] = []
+    try:
+        with open("/proc/meminfo", encoding="ascii", errors="replace") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    found.append(int(line.split()[1]) * 1024)
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    if not found:
+        try:
+            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        except (OSError, ValueError, AttributeError):
+            pass
+    try:
+        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+        used = Path("/sys/fs/cgroup/memory.current").read_text().strip()
+        if limit != "max":
+            found.append(max(0, int(limit) - int(used)))
+    except (OSError, ValueError):
+        pass
+    return min(found) if found else None
+
+
+def estimate_memory(config: Config, threads: int | None = None) -> dict[str, float]:
+    """A rough estimate of the memory a run of ``config`` needs [bytes].
+
+    Counts ``layer.columns × layer.rows`` free grains plus two wall rows, Numba's block sums
+    per thread (``threads``, default ``NUMBA_NUM_THREADS`` or the CPU count) and, with
+    fluid, the cells of the grid (spacing ``fluid.grid_spacing`` mean diameters). Output
+    goes to disk as it is written and is not counted.
+
+    Returns:
+        ``{"grains", "fluid_cells", "bytes"}``.
+    """
+    lay = config["layer"]
+    columns, rows = int(lay["columns"]), int(lay["rows"])
+    grains = float(columns) * (rows + 2) + 2 * columns
+    if threads is None:
+        try:
+            threads = int(os.environ.get("NUMBA_NUM_THREADS") or os.cpu_count() or 1)
+        except ValueError:
+            threads = os.cpu_count() or 1
+    cells = 0.0
+    fluid = config["fluid"]
+    if fluid["enabled"]:
+        spacing = max(float(fluid["grid_spacing"]), 1e-300)
+        cells = (columns / spacing + 3.0) * ((rows + 4.0) / spacing + 3.0)
+    total = (
+        BASE_BYTES
+        + grains * (BYTES_PER_GRAIN + BYTES_PER_GRAIN_THREAD * max(1, threads))
+        + cells * BYTES_PER_FLUID_CELL
+    )
+    return {"grains": grains, "fluid_cells": cells, "bytes": total}
+
+
+def check_memory(config: Config, available: int | None = None) -> dict[str, float]:
+    """Refuse ``config`` if :func:`estimate_memory` exceeds the available memory.
+
+    Args:
+        config: the configuration to check.
+        available: the memory to compare with [bytes]; default :func:`available_memory`
+            (no check when unknown).
+
+    Returns:
+        The estimate.
+
+    Raises:
+        ConfigError: naming the estimate and the available memory.
+    """
+    estimate = estimate_memory(config)
+    free = available_memory() if available is None else available
+    if free is not None and estimate["bytes"] > free:
+        lay = config["layer"]
+        raise ConfigError(
+            f"the run needs about {_bytes(estimate['bytes'])} of memory "
+            f"({estimate['grains']:.3g} grains for a {lay['columns']}x{lay['rows']} layer"
+            + (f", {estimate['fluid_cells']:.3g} fluid cells" if estimate["fluid_cells"] else "")
+            + f"), more than the {_bytes(free)} this machine has available; reduce "
+            "layer.rows/layer.columns (or raise fluid.grid_spacing)",
+            "layer.rows",
+            lay["rows"],
+        )
+    return estimate
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n < 1024 or unit == "PiB":
+            return f"{n:.3g} {unit}"
+        n /= 1024
+    return f"{n:.3g} PiB"  # pragma: no cover
+
+
+def use_wait_policy(parallel: bool) -> None:
+    """For a ``run.parallel`` run, set ``OMP_WAIT_POLICY=ACTIVE`` unless the user set it.
+
+    The multi-threaded kernels open one parallel region per chunk of steps; OpenMP threads
+    that spin between regions are measured ≈ 10 % faster there (6× for the two-region
+    fallback kernels), at the price of threads that keep spinning after the run. The
+    OpenMP runtime reads the variable once, when Numba starts its threads (the first
+    :class:`~poregrain.model.Model` or parallel kernel of the process), so this has an
+    effect only before that; it does nothing for serial runs.
+    """
+    if parallel and "OMP_WAIT_POLICY" not in os.environ:
+        os.environ["OMP_WAIT_POLICY"] = "ACTIVE"
 
 
 def pore_fluid(section) -> Any:
@@ -76,6 +352,8 @@ def build_model(
     Returns (model, info) where info holds the preparation report and the time step.
     """
     say = progress or (lambda text: None)
+    check_memory(config)
+    use_wait_policy(bool(config["run"]["parallel"]))
     g = config["grains"]
     contact = HertzMindlin(
         young_modulus=g["young_modulus"],
@@ -144,7 +422,7 @@ def build_model(
 
 
 def run_case(
-    config: Config,
+    config: Config | None,
     out: str | os.PathLike,
     resume: bool = False,
     progress: bool | None = None,
@@ -153,14 +431,25 @@ def run_case(
 ) -> dict:
     """Run ``config`` into the folder ``out``; returns the summary (also in summary.json).
 
+    An existing folder is reused (its run files are replaced); call
+    :func:`prepare_run_folder` first to refuse a non-empty one as ``poregrain run`` does.
+
     Args:
-        config: a validated configuration (:func:`poregrain.config.load_config`).
+        config: a validated configuration (:func:`poregrain.config.load_config`); with
+            ``resume`` it may be None (the folder's ``config.toml``).
         out: run folder (created).
-        resume: continue from the newest valid checkpoint in ``out/checkpoints``; the
-            configuration must be the one stored in ``out/config.toml``.
+        resume: continue from the newest valid checkpoint in ``out/checkpoints``. The
+            configuration (``config``, or ``out/config.toml``) must match the stored one and
+            the checkpoint's fingerprint in every key but :data:`RESUMABLE_KEYS`. A run that
+            already reached ``run.duration`` is not run again: its summary is returned with
+            ``already_complete = True``.
         progress: show a progress bar (default: the config's ``run.progress``).
         figures: draw the figures into ``out/figures`` at the end.
         log: where to print one-line messages (default stderr).
+
+    Raises:
+        ConfigError: a bad folder, a configuration mismatch on resume, or too little memory.
+        InstabilityError: the run went unstable (the last good state is checkpointed).
     """
     from .schedules import TimeInterval, WallTimeInterval
     from .simulation import Simulation
@@ -171,18 +460,39 @@ def run_case(
 
     say = log or (lambda text: print(text, file=sys.stderr, flush=True))
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a folder", "out", str(out))
     stored = out / "config.toml"
+    pickup: bool | Path = False
+    checkpoint_meta: dict[str, Any] = {}
     if resume:
         if not stored.exists():
             raise ConfigError(f"cannot resume: {stored} does not exist", "resume", str(out))
-        config = load_config(stored)
-    else:
+        previous = load_config(stored)
+        config = previous if config is None else config
+        _refuse_differences(fingerprint_differences(previous, config), stored.name, out)
+        done = _finished_summary(out, config)
+        if done is not None:
+            say(
+                f"{out}: the run is already complete (stopped at t = "
+                f"{done.get('simulated_time', math.nan):.6g} s of run.duration = "
+                f"{config['run']['duration']:.6g} s); nothing to do"
+            )
+            done["already_complete"] = True
+            return done
+        pickup, checkpoint_meta = _resume_point(out, config, say)
+    elif config is None:
+        raise ConfigError("run_case needs a configuration (or resume=True)", "config", None)
+    check_memory(config)
+    out.mkdir(parents=True, exist_ok=True)
+    if not resume or config.to_toml() != stored.read_text():
         tmp = stored.with_suffix(".toml.tmp")
         tmp.write_text(config.to_toml())
         os.replace(tmp, stored)
     model, info = build_model(config, say)
     run = config["run"]
+    provenance = _provenance(bool(run["parallel"]))
+    _warn_thread_change(checkpoint_meta, provenance, say)
     sim = Simulation(
         model, info["dt"], stop_time=run["duration"], wall_time_limit=run["wall_time_limit"] or None
     )
@@ -197,21 +507,26 @@ def run_case(
     )
     sim.add(writer)
     sim.add(
-        Checkpointer(out / "checkpoints", schedule=WallTimeInterval(run["checkpoint_interval"]))
+        Checkpointer(
+            out / "checkpoints",
+            schedule=WallTimeInterval(run["checkpoint_interval"]),
+            metadata={
+                "config_fingerprint": config_fingerprint(config),
+                "config": fingerprinted(config),
+                "numba_threads": provenance.get("numba_threads"),
+                "parallel": bool(run["parallel"]),
+                "poregrain_version": __version__,
+            },
+        )
     )
     show = run["progress"] if progress is None else progress
     if show:
         sim.add(ProgressBar(total_time=run["duration"]))
-    pickup: bool | Path = False
-    if resume:
-        from .write.checkpoint import list_checkpoints
-
-        if (out / "checkpoints").is_dir() and list_checkpoints(out / "checkpoints"):
-            pickup = out / "checkpoints"
-        else:
-            say(f"no checkpoint in {out / 'checkpoints'}: starting the run from the beginning")
     t0 = time.perf_counter()
-    sim.run(pickup=pickup)
+    try:
+        sim.run(pickup=pickup)
+    finally:
+        _record_provenance(out / "output.h5", provenance, say)
     wall = time.perf_counter() - t0
     ts = read_timeseries(out / "output.h5")
     steady = run["steady_from"] * run["duration"]
@@ -222,12 +537,16 @@ def run_case(
         {
             "stop_reason": sim.stop_reason,
             "simulated_time": sim.clock.time,
+            "duration": run["duration"],
+            "complete": sim.stop_reason == "stop_time",
+            "config_fingerprint": config_fingerprint(config),
             "steps": steps,
             "wall_time_s": wall,
             "grain_steps_per_s": steps * model.state.n / wall if wall > 0 else math.nan,
             "time_step": info["time_step"],
             "preparation": info["preparation"],
             "model": model.describe(),
+            "provenance": provenance,
         }
     )
     _write_json(path, summary)
@@ -240,6 +559,89 @@ def run_case(
         except Exception as err:  # figures must never lose a finished run
             say(f"warning: figures failed: {err}")
     return summary
+
+
+def _finished_summary(out: Path, config: Config) -> dict | None:
+    """The summary of a run in ``out`` that reached ``config``'s duration, else None."""
+    from .schedules import time_reached
+
+    try:
+        summary = json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(summary, dict) or summary.get("stop_reason") != "stop_time":
+        return None
+    reached = summary.get("simulated_time")
+    if not isinstance(reached, int | float):
+        return None
+    return summary if time_reached(float(reached), float(config["run"]["duration"])) else None
+
+
+def _resume_point(
+    out: Path, config: Config, say: Callable[[str], None]
+) -> tuple[bool | Path, dict[str, Any]]:
+    """The checkpoint file to resume from (False: none) and its metadata, after checking
+    its configuration fingerprint against ``config``."""
+    from .write.checkpoint import list_checkpoints, load_latest
+
+    directory = out / "checkpoints"
+    if not list_checkpoints(directory):
+        say(f"no checkpoint in {directory}: starting the run from the beginning")
+        return False, {}
+    loaded = load_latest(directory)
+    meta = loaded.payload.get("metadata")
+    meta = meta if isinstance(meta, dict) else {}
+    if "config_fingerprint" not in meta:
+        say(
+            f"warning: {loaded.path.name} carries no configuration fingerprint (written by an "
+            "older poregrain): its configuration cannot be checked"
+        )
+        return loaded.path, meta
+    if meta["config_fingerprint"] != config_fingerprint(config):
+        diff = fingerprint_differences(dict(meta.get("config") or {}), config)
+        _refuse_differences(
+            diff or ["(fingerprint differs; keys unknown)"], f"checkpoint {loaded.path.name}", out
+        )
+    return loaded.path, meta
+
+
+def _provenance(parallel: bool) -> dict[str, Any]:
+    from .provenance import collect
+
+    try:
+        return collect(parallel=parallel)
+    except Exception as err:  # provenance must never stop a run  # pragma: no cover
+        return {"error": f"{type(err).__name__}: {err}"}
+
+
+def _warn_thread_change(
+    checkpoint_meta: dict[str, Any], provenance: dict[str, Any], say: Callable[[str], None]
+) -> None:
+    before, now = checkpoint_meta.get("numba_threads"), provenance.get("numba_threads")
+    if checkpoint_meta.get("parallel") and before is not None and before != now:
+        say(
+            f"warning: the checkpoint was written with {before} Numba threads, this leg runs "
+            f"{now}: the parallel kernels sum forces per thread block, so the continued run "
+            "differs at round-off from an uninterrupted one"
+        )
+
+
+def _record_provenance(h5: Path, provenance: dict[str, Any], say: Callable[[str], None]) -> None:
+    """Store ``provenance`` as root attributes of ``h5`` (``provenance``: JSON text, and
+    ``numba_threads``, ``git_describe`` when known)."""
+    if not h5.exists():
+        return
+    try:
+        from .write.hdf5 import _h5py
+
+        with _h5py().File(h5, "a") as f:
+            f.attrs["provenance"] = json.dumps(provenance, sort_keys=True, default=str)
+            if provenance.get("numba_threads") is not None:
+                f.attrs["numba_threads"] = int(provenance["numba_threads"])
+            if provenance.get("git_describe"):
+                f.attrs["git_describe"] = str(provenance["git_describe"])
+    except Exception as err:  # never lose a run over its provenance
+        say(f"warning: could not record provenance in {h5}: {err}")
 
 
 def _write_json(path: Path, data: dict) -> None:

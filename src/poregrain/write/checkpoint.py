@@ -6,7 +6,9 @@ A checkpoint file ``checkpoint_<iteration:012d>.npz`` holds
 * ``clock``: iteration and time,
 * ``simulation``: time-step anchor and the phase of the iteration to resume at,
 * ``operations``: every operation's type name, schedule state and ``get_state()``,
-* ``format_version`` and a SHA-256 of the whole payload.
+* ``format_version`` and a SHA-256 of the whole payload,
+* optionally ``metadata``: what the writer of the run adds (``Checkpointer(metadata=...)``;
+  :func:`poregrain.runner.run_case` stores the configuration fingerprint there).
 
 Arrays are stored as ``.npy`` members of the archive (``allow_pickle=False``: nothing
 executable is ever loaded); everything else goes into one JSON member, which keeps Python
@@ -339,6 +341,8 @@ class Checkpointer:
         schedule: When to write; ``None`` (default) means only on the events above.
         keep: How many of the newest checkpoints to keep (>= 1), default 2 so a damaged
             newest file still leaves one to fall back on.
+        metadata: A JSON-able mapping stored as ``payload["metadata"]`` in every checkpoint
+            (e.g. a fingerprint of the configuration); not restored by a pickup.
 
     Example:
         >>> from poregrain.schedules import WallTimeInterval
@@ -353,12 +357,14 @@ class Checkpointer:
         directory: str | os.PathLike[str] = "checkpoints",
         schedule: ScheduleLike | None = None,
         keep: int = 2,
+        metadata: dict[str, Any] | None = None,
     ) -> None:
         if isinstance(keep, bool) or not isinstance(keep, int) or keep < 1:
             raise ConfigError(f"keep must be an int >= 1, got {keep!r}", "keep", keep, ">= 1")
         self.directory = Path(directory)
         self.schedule = SpecifiedTimes(()) if schedule is None else as_schedule(schedule)
         self.keep = keep
+        self.metadata = dict(metadata) if metadata else None
         self.last_path: Path | None = None
 
     def __call__(self, simulation: Simulation) -> None:
@@ -367,6 +373,8 @@ class Checkpointer:
 
     def write(self, payload: dict[str, Any]) -> Path:
         """Write an already captured payload (see ``Simulation.checkpoint_state``)."""
+        if self.metadata:
+            payload = {**payload, "metadata": self.metadata}
         self.last_path = write_checkpoint(self.directory, payload, keep=self.keep)
         return self.last_path
 

@@ -1,0 +1,269 @@
+"""Safe run folders, configuration fingerprints, resume of a finished run, bad input as
+one-line errors, exit codes and provenance (issue 15) — on a tiny layer (8 grains)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from poregrain.cli import main
+from poregrain.config import load_config
+from poregrain.errors import ConfigError
+from poregrain.runner import (
+    RESUMABLE_KEYS,
+    check_memory,
+    config_fingerprint,
+    estimate_memory,
+    use_wait_policy,
+)
+from poregrain.write.checkpoint import load_latest
+
+TINY = [
+    "--preset",
+    "demo",
+    "--set",
+    "layer.rows=2",
+    "--set",
+    "layer.columns=4",
+    "--set",
+    "run.duration=1e-4",
+    "--no-progress",
+    "--no-figures",
+]
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("POREGRAIN_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+def _run(capsys, *args: str) -> tuple[int, str]:
+    code = main(["run", *args])
+    err = capsys.readouterr().err
+    return code, err
+
+
+def _one_line_error(err: str) -> str:
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if "error:" in line]
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+@pytest.fixture
+def finished(tmp_path, capsys) -> Path:
+    out = tmp_path / "run"
+    code, err = _run(capsys, *TINY, "--out", str(out))
+    assert code == 0, err
+    return out
+
+
+def test_second_run_into_the_same_folder_is_refused(finished, capsys):
+    before = (finished / "output.h5").stat().st_mtime_ns
+    code, err = _run(capsys, *TINY, "--out", str(finished))
+    assert code == 2
+    line = _one_line_error(err)
+    assert "not empty" in line and "--overwrite" in line and "--resume" in line
+    assert (finished / "output.h5").stat().st_mtime_ns == before  # untouched
+
+
+def test_overwrite_clears_the_folder_first(finished, capsys):
+    (finished / "figures").mkdir(exist_ok=True)
+    (finished / "figures" / "stale.png").write_bytes(b"old")
+    code, err = _run(capsys, *TINY, "--out", str(finished), "--overwrite")
+    assert code == 0, err
+    assert not (finished / "figures" / "stale.png").exists()
+    assert json.loads((finished / "summary.json").read_text())["stop_reason"] == "stop_time"
+
+
+def test_overwrite_refuses_a_folder_that_holds_no_run(tmp_path, capsys):
+    other = tmp_path / "notes"
+    other.mkdir()
+    (other / "thesis.tex").write_text("precious")
+    code, err = _run(capsys, *TINY, "--out", str(other), "--overwrite")
+    assert code == 2 and "not clearing" in _one_line_error(err)
+    assert (other / "thesis.tex").read_text() == "precious"
+
+
+def test_out_naming_a_file_is_a_one_line_error(tmp_path, capsys):
+    path = tmp_path / "afile"
+    path.write_text("x")
+    code, err = _run(capsys, *TINY, "--out", str(path))
+    assert code == 2 and "is a file" in _one_line_error(err)
+
+
+def test_resume_of_a_finished_run_does_nothing(finished, capsys):
+    h5 = finished / "output.h5"
+    before = (h5.stat().st_mtime_ns, (finished / "summary.json").read_text())
+    code = main(["run", "--resume", str(finished), "--no-progress", "--no-figures"])
+    captured = capsys.readouterr()
+    assert code == 0
+    assert "already complete" in captured.out and "nothing to do" in captured.err
+    assert "preparing" not in captured.err  # no layer built, nothing run
+    assert (h5.stat().st_mtime_ns, (finished / "summary.json").read_text()) == before
+
+
+def test_resume_refuses_another_configuration_naming_the_keys(finished, capsys):
+    code, err = _run(
+        capsys,
+        "--resume",
+        str(finished),
+        "--set",
+        "walls.normal_stress=1e6",
+        "--set",
+        "grains.friction=0.3",
+    )
+    assert code == 2
+    line = _one_line_error(err)
+    assert "walls.normal_stress" in line and "grains.friction" in line
+    assert "run.duration" in line  # says what may change
+
+
+def test_checkpoint_fingerprint_refuses_a_stale_checkpoint(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, err = _run(capsys, *TINY, "--set", "run.checkpoint_interval=1e-6", "--out", str(out))
+    assert code == 0, err
+    meta = load_latest(out / "checkpoints").payload["metadata"]
+    assert meta["config_fingerprint"] == config_fingerprint(load_config(out / "config.toml"))
+    # an interrupted run whose config.toml was replaced by another configuration's
+    (out / "summary.json").unlink()
+    text = (out / "config.toml").read_text()
+    assert "\nfriction = 0.5\n" in text
+    (out / "config.toml").write_text(text.replace("\nfriction = 0.5\n", "\nfriction = 0.4\n"))
+    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
+    assert code == 2
+    line = _one_line_error(err)
+    assert "checkpoint" in line and "grains.friction" in line and "0.4" in line
+
+
+def test_resume_may_extend_the_duration(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, err = _run(capsys, *TINY, "--set", "run.checkpoint_interval=1e-6", "--out", str(out))
+    assert code == 0, err
+    code, err = _run(
+        capsys, "--resume", str(out), "--set", "run.duration=2e-4", "--no-progress", "--no-figures"
+    )
+    assert code == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["simulated_time"] == pytest.approx(2e-4)
+    assert load_config(out / "config.toml")["run"]["duration"] == 2e-4
+
+
+def test_fingerprint_ignores_exactly_the_resumable_keys():
+    base = load_config(preset="demo")
+    assert "run.duration" in RESUMABLE_KEYS and "run.wall_time_limit" in RESUMABLE_KEYS
+    same = load_config(preset="demo", overrides=["run.duration=1", "run.wall_time_limit=60"])
+    assert config_fingerprint(same) == config_fingerprint(base)
+    for override in ("run.dt=1e-8", "run.parallel=true", "layer.rows=3", "run.seed=2"):
+        other = load_config(preset="demo", overrides=[override])
+        assert config_fingerprint(other) != config_fingerprint(base), override
+
+
+def test_huge_layer_is_refused_before_allocation(tmp_path, capsys):
+    out = tmp_path / "huge"
+    code, err = _run(capsys, *TINY, "--set", "layer.rows=1000000000", "--out", str(out))
+    assert code == 2
+    line = _one_line_error(err)
+    assert "memory" in line and "available" in line and "TiB" in line
+    assert not out.exists()  # refused before the folder is touched
+
+
+def test_memory_estimate_scales_with_the_layer():
+    small = estimate_memory(load_config(preset="demo"))
+    big = estimate_memory(load_config(preset="demo", overrides=["layer.rows=1600"]))
+    assert small["grains"] == 24 * 18 + 48  # free grains, two rows of margin, wall grains
+    assert big["grains"] == 24 * 1602 + 48
+    per_grain = (big["bytes"] - small["bytes"]) / (big["grains"] - small["grains"])
+    assert 2048 <= per_grain < 4096  # >= the ~1.6 kB per grain measured, plus the fluid
+    with pytest.raises(ConfigError, match="available"):
+        check_memory(load_config(preset="demo"), available=1024)
+
+
+@pytest.mark.parametrize("command", [["plot"], ["analyze"], ["export", "--vtk"]])
+def test_commands_on_a_folder_without_output(tmp_path, capsys, command):
+    code = main([*command, str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "output.h5" in _one_line_error(err)
+
+
+def test_forced_instability_exits_3_with_the_diagnosis(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, err = _run(capsys, *TINY, "--set", "run.dt=2e-6", "--out", str(out))
+    assert code == 3
+    assert "Traceback" not in err
+    assert "numerically unstable" in err and "step=" in err and "cause=" in err
+
+
+def test_provenance_in_summary_and_output(finished):
+    import h5py
+
+    summary = json.loads((finished / "summary.json").read_text())
+    prov = summary["provenance"]
+    for key in (
+        "numba_threads",
+        "parallel",
+        "python_version",
+        "numpy_version",
+        "numba_version",
+        "h5py_version",
+        "cpu_model",
+        "poregrain_version",
+    ):
+        assert key in prov, key
+    import numba
+    import numpy
+
+    assert prov["numba_threads"] == numba.get_num_threads() and prov["parallel"] is False
+    assert prov["numpy_version"] == numpy.__version__
+    import poregrain
+
+    package = Path(poregrain.__file__).parent
+    tracked = subprocess.run(
+        ["git", "-C", str(package), "ls-files", "--error-unmatch", "__init__.py"],
+        capture_output=True,
+    )
+    # a git checkout (CI, development) records its revision; an installed copy does not
+    assert ("git_describe" in prov) == (tracked.returncode == 0)
+    with h5py.File(finished / "output.h5") as f:
+        stored = json.loads(f.attrs["provenance"])
+        assert stored["numba_threads"] == prov["numba_threads"]
+        assert int(f.attrs["numba_threads"]) == prov["numba_threads"]
+
+
+def test_version_has_one_source():
+    from importlib.metadata import version
+
+    import poregrain
+
+    assert poregrain.__version__ == version("poregrain")
+
+
+def test_import_leaves_omp_wait_policy_alone():
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    code = "import os, poregrain; print(os.environ.get('OMP_WAIT_POLICY', 'unset'))"
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    assert done.stdout.strip() == "unset"
+    env["OMP_WAIT_POLICY"] = "PASSIVE"  # a user's own setting is kept
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    assert done.stdout.strip() == "PASSIVE"
+
+
+def test_wait_policy_only_for_parallel_runs(monkeypatch):
+    monkeypatch.delenv("OMP_WAIT_POLICY", raising=False)
+    use_wait_policy(False)
+    assert "OMP_WAIT_POLICY" not in os.environ
+    use_wait_policy(True)
+    assert os.environ["OMP_WAIT_POLICY"] == "ACTIVE"
+    monkeypatch.setenv("OMP_WAIT_POLICY", "PASSIVE")
+    use_wait_policy(True)
+    assert os.environ["OMP_WAIT_POLICY"] == "PASSIVE"
