@@ -7,13 +7,14 @@ import time
 import numpy as np
 import pytest
 
-from poregrain.plot import animate, plot_run, plot_snapshot, plot_timeseries
+from poregrain.plot import animate, plot_pressure, plot_run, plot_snapshot, plot_timeseries
 from poregrain.plot._common import moving_average, smoothed_derivative
 from poregrain.write.hdf5 import HDF5Writer
 from test_hdf5 import FakeModel, FakeSimulation, make_run
 
 matplotlib = pytest.importorskip("matplotlib")
 iio = pytest.importorskip("imageio.v3")
+from matplotlib.figure import Figure  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -26,15 +27,18 @@ def _is_png(path) -> bool:
 @pytest.mark.parametrize("fluid", [True, False])
 def test_plot_timeseries(tmp_path, fluid):
     make_run(tmp_path, fluid=fluid, steps=200, snapshot_every=50)
-    out = plot_timeseries(tmp_path, invert_pressure=True, extra=("wall_height",))
-    assert out == tmp_path / "figures" / "timeseries.png"
+    out = tmp_path / "figures" / "timeseries.png"
+    fig = plot_timeseries(tmp_path, out, invert_pressure=True, extra=("wall_height",))
+    assert isinstance(fig, Figure) and len(fig.axes) == (5 if fluid else 4)
     assert _is_png(out)
 
 
 @pytest.mark.parametrize("fluid", [True, False])
 def test_plot_snapshot(tmp_path, fluid):
     make_run(tmp_path, fluid=fluid, steps=100, snapshot_every=50)
-    out = plot_snapshot(tmp_path, 0, tmp_path / "s.png")
+    out = tmp_path / "s.png"
+    fig = plot_snapshot(tmp_path, 0, out)
+    assert isinstance(fig, Figure)
     assert _is_png(out)
     image = iio.imread(out)
     assert image.shape[0] > 100 and image.std() > 10  # not blank
@@ -62,7 +66,8 @@ def test_big_snapshot_is_fast(tmp_path):
     sim.add(HDF5Writer(tmp_path, schedule=1, snapshot_schedule=1))
     sim.run(1)
     start = time.perf_counter()
-    out = plot_snapshot(tmp_path, -1)
+    out = tmp_path / "big.png"
+    plot_snapshot(tmp_path, -1, out)
     assert time.perf_counter() - start < 5.0
     assert _is_png(out)
 
@@ -73,3 +78,74 @@ def test_smoothing_helpers():
     rate = smoothed_derivative(t, phi, window=0.05)
     assert np.allclose(rate[20:-20], 0.05, atol=0.01)
     assert np.allclose(moving_average(np.ones(10), 3), 1.0)
+
+
+def test_plot_functions_return_figures_and_take_ax(tmp_path):
+    from poregrain.plot._common import new_figure
+
+    make_run(tmp_path, steps=100, snapshot_every=50)
+    fig = plot_timeseries(tmp_path)  # nothing saved without out=
+    assert isinstance(fig, Figure) and not (tmp_path / "figures").exists()
+    host = new_figure(8, 8)
+    axes = host.subplots(4, 1)
+    assert plot_timeseries(tmp_path, ax=axes) is host
+    assert axes[-1].get_xlabel() == "time [s]" and axes[0].lines
+    with pytest.raises(ValueError, match="panels"):
+        plot_timeseries(tmp_path, ax=axes[:2])
+
+    host = new_figure(10, 6)
+    grains, pressure = host.subplots(2, 1)
+    assert plot_snapshot(tmp_path, ax=(grains, pressure)) is host
+    assert grains.collections and pressure.collections
+    single = new_figure(6, 3)
+    ax = single.add_subplot(1, 1, 1)
+    assert plot_snapshot(tmp_path, 0, ax=ax) is single  # grains only
+    assert len(ax.collections) == 2  # discs and force chains
+    sub = new_figure(6, 3).subfigures(1, 2)[1]
+    ax = sub.add_subplot(1, 1, 1)
+    fig = plot_pressure(tmp_path, ax=ax)
+    assert isinstance(fig, Figure) and fig is not sub
+    assert isinstance(plot_pressure(tmp_path, out=tmp_path / "p.png"), Figure)
+    assert _is_png(tmp_path / "p.png")
+
+
+def test_plot_pressure_needs_fluid(tmp_path):
+    make_run(tmp_path, fluid=False, steps=50, snapshot_every=25)
+    with pytest.raises(ValueError, match="no pressure"):
+        plot_pressure(tmp_path)
+
+
+def test_pressure_map_covers_the_periodic_strip(tmp_path):
+    """Nodes at x_i = i dx (as the fluid grid's): the map reaches x = L_x, and the wrapped
+    column there is column 0 (periodic)."""
+    from matplotlib.collections import QuadMesh
+
+    from poregrain.write.hdf5 import read_snapshot
+
+    class Shifted(FakeModel):  # P > 0 everywhere, so the map is nowhere white
+        def snapshot(self):
+            s = super().snapshot()
+            s["pressure"] = s["pressure"] + 1.5e6
+            return s
+
+    model = Shifted()
+    model.gx = np.arange(8) * model.lx / 8  # the real grid: nodes from 0 to (nx - 1) dx
+    sim = FakeSimulation(model)
+    sim.add(HDF5Writer(tmp_path, schedule=1, snapshot_schedule=1))
+    sim.run(1)
+    snap = read_snapshot(tmp_path)
+    fig = plot_pressure(tmp_path)
+    (mesh,) = [c for c in fig.axes[0].collections if isinstance(c, QuadMesh)]
+    corners = mesh.get_coordinates()  # (ny + 1, columns + 1, 2) cell corners [mm]
+    lx_mm = model.lx * 1e3
+    assert corners[..., 0].min() <= 0.0 and corners[..., 0].max() >= lx_mm
+    data = np.asarray(mesh.get_array()).reshape(corners.shape[0] - 1, corners.shape[1] - 1)
+    np.testing.assert_allclose(data[:, -1], snap["pressure"][:, 0] / 1e6)  # x = L_x: column 0
+    np.testing.assert_allclose(data[:, 1:-1], snap["pressure"] / 1e6)
+    assert fig.axes[0].get_xlim() == pytest.approx((0.0, lx_mm))
+    # rendered: the strip just left of x = L_x is coloured, not the white background
+    fig.canvas.draw()
+    x_px, y_px = fig.axes[0].transData.transform((0.99 * lx_mm, float(model.gy[2]) * 1e3))
+    image = np.asarray(fig.canvas.buffer_rgba())
+    pixel = image[image.shape[0] - int(round(y_px)), int(x_px) - 1, :3]
+    assert pixel.min() < 200, pixel

@@ -40,14 +40,17 @@ def plot_run(
 
     h5 = find_output(directory)
     figures = h5.parent / "figures"
-    written = [plot_timeseries(h5, figures / "timeseries.png")]
+    written = [figures / "timeseries.png"]
+    plot_timeseries(h5, out=written[0])
     indices = snapshot_indices(h5)
     chosen = indices
     if max_snapshots is not None and len(indices) > max_snapshots:
         pick = np.linspace(0, len(indices) - 1, max(max_snapshots, 1)).round().astype(int)
         chosen = [indices[k] for k in np.unique(pick)]
     for index in chosen:
-        written.append(plot_snapshot(h5, index, figures / f"snapshot_{index:06d}.png"))
+        path = figures / f"snapshot_{index:06d}.png"
+        plot_snapshot(h5, index, out=path)
+        written.append(path)
     if animation and len(indices) >= 2:
         try:
             written += animate(h5, figures / "animation.gif")

@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import os
 import string
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from poregrain.plot._common import LABELS, new_figure, save, smoothed_derivative
+from poregrain.plot.snapshot import root_figure
 
 __all__ = ["plot_timeseries"]
 
 
 def _snapshot_times(directory: str | os.PathLike) -> np.ndarray:
-    from poregrain.write.hdf5 import _h5py, find_output
+    from poregrain.write.hdf5 import _h5py, find_output, open_for_reading
 
-    with _h5py().File(find_output(directory), "r") as f:
+    _h5py()
+    with open_for_reading(find_output(directory)) as f:
         snaps = f.get("snapshots")
         if snaps is None:
             return np.zeros(0)
@@ -30,7 +32,9 @@ def plot_timeseries(
     invert_pressure: bool = False,
     mark_snapshots: bool = True,
     extra: tuple[str, ...] = (),
-) -> Path:
+    fig: Any = None,
+    ax: Any = None,
+) -> Any:
     """Stacked panels of the system averages against time [s].
 
     Panels, top to bottom: mean porosity Φ̄(t); its rate dΦ̄/dt [1/s], the derivative of Φ̄
@@ -42,16 +46,19 @@ def plot_timeseries(
 
     Args:
         directory: run folder holding ``output.h5`` (or the file itself).
-        out: image path; default ``<run folder>/figures/timeseries.png``.
+        out: image path to save the figure to (format from the suffix); default not
+            saved (``fig.savefig(path)`` later, or :func:`poregrain.plot.plot_run`).
         smooth: smoothing width of the derivative [s]; default 2 % of the run.
         invert_pressure: draw P̄ increasing downwards, as in the paper's Figs. 11, 13, 16.
         mark_snapshots: mark the snapshot times (up to 26 of them).
         extra: further diagnostics to add as panels, e.g. ``("wall_height",)``.
+        fig: an empty figure (or subfigure) to draw the panels into; default a new one.
+        ax: existing axes, one per panel (their number must match the panels drawn).
 
     Returns:
-        The written image path.
+        The matplotlib ``Figure``.
     """
-    from poregrain.write.hdf5 import find_output, read_timeseries
+    from poregrain.write.hdf5 import read_timeseries
 
     ts = read_timeseries(directory)
     time = np.asarray(ts.get("time", np.zeros(0)), dtype=float)
@@ -62,8 +69,15 @@ def plot_timeseries(
     panels += [name for name in extra if name in ts]
     panels = [p for p in panels if p in ts or p == "porosity_derivative" and "porosity" in ts]
 
-    fig = new_figure(8.0, 1.7 * len(panels) + 0.8)
-    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    if ax is not None:
+        axes = np.atleast_1d(np.asarray(ax, dtype=object)).ravel()
+        if len(axes) != len(panels):
+            raise ValueError(f"{len(panels)} panels ({', '.join(panels)}), {len(axes)} axes given")
+        fig = axes[0].figure
+    else:
+        if fig is None:
+            fig = new_figure(8.0, 1.7 * len(panels) + 0.8)
+        axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
     for ax, name in zip(axes, panels):
         if name == "porosity_derivative":
             if "porosity_rate" in ts:
@@ -119,7 +133,8 @@ def plot_timeseries(
                     fontsize=8,
                     bbox={"boxstyle": "square,pad=0.15", "fc": "white", "ec": "0.3", "lw": 0.6},
                 )
-    fig.align_ylabels(axes)
-    if out is None:
-        out = find_output(directory).parent / "figures" / "timeseries.png"
-    return save(fig, out)
+    fig.align_ylabels(list(axes))
+    root = root_figure(axes[0])
+    if out is not None:
+        save(root, out)
+    return root
