@@ -109,7 +109,7 @@ def test_demo_preset() -> None:
     assert c.walls.normal_stress == 2.4e6 and c.walls.shear_velocity == 0.76
     assert c.fluid.bottom == c.fluid.top == "drained"
     assert c.fluid.permeability_prefactor == 4.6e-16 and c.fluid.enabled
-    assert c.run.duration == 0.02
+    assert c.run.duration == 0.01
 
 
 # name: sigma_n [Pa], zeta [m], k0 printed [m²] (k_i for U), V_sh [m/s]
