@@ -267,3 +267,38 @@ def test_wait_policy_only_for_parallel_runs(monkeypatch):
     monkeypatch.setenv("OMP_WAIT_POLICY", "PASSIVE")
     use_wait_policy(True)
     assert os.environ["OMP_WAIT_POLICY"] == "PASSIVE"
+
+
+def test_internal_error_exits_1_with_the_traceback(monkeypatch, capsys):
+    import poregrain.runner
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(poregrain.runner, "run_case", broken)
+    assert main(["run", *TINY, "--out", "unused"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "internal error (RuntimeError: a bug)" in err
+
+
+def test_sigterm_while_preparing_exits_143(tmp_path):
+    import signal
+
+    env = dict(os.environ, POREGRAIN_CACHE=str(tmp_path / "cold"))  # compaction takes seconds
+    args = [*TINY, "--set", "layer.columns=12", "--set", "layer.rows=40"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "poregrain.cli", "run", *args, "--out", str(tmp_path / "r")],
+        env=env,
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+    )
+    for line in proc.stderr:
+        if line.startswith("preparing"):
+            break
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert "terminated (SIGTERM)" in err and "Traceback" not in err
+    leftovers = [p.name for p in (tmp_path / "cold").glob("*") if not p.name.endswith(".lock")]
+    assert leftovers == []  # the layer was not finished: no cache file, no temporary

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
@@ -227,6 +229,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "run" and args.resume and args.overwrite:
         parser.error("--resume and --overwrite exclude each other")
     name = f"poregrain {args.command}"
+    previous = _exit_on_sigterm()
     try:
         return int(args.func(args) or 0)
     except InstabilityError as err:
@@ -236,22 +239,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (PoregrainError, ValueError) as err:  # parameter classes raise ValueError
         print(f"{name}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except (FileNotFoundError, NotADirectoryError, IsADirectoryError, FileExistsError) as err:
+    except (
+        FileNotFoundError,
+        NotADirectoryError,
+        IsADirectoryError,
+        FileExistsError,
+        PermissionError,
+    ) as err:  # a path the user gave
         print(f"{name}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except MemoryError as err:
         print(f"{name}: error: out of memory ({err or 'allocation failed'})", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        said = "; a checkpoint was written (resume with --resume)" if args.command == "run" else ""
-        print(f"{name}: interrupted (SIGINT){said}", file=sys.stderr)
+        print(f"{name}: interrupted (SIGINT){_resume_hint(args)}", file=sys.stderr)
         return EXIT_SIGINT
     except SystemExit as stop:
         if stop.code == EXIT_SIGTERM:
-            said = (
-                "; a checkpoint was written (resume with --resume)" if args.command == "run" else ""
-            )
-            print(f"{name}: terminated (SIGTERM){said}", file=sys.stderr)
+            print(f"{name}: terminated (SIGTERM){_resume_hint(args)}", file=sys.stderr)
         raise
     except Exception as err:
         traceback.print_exc()
@@ -261,6 +266,30 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _resume_hint(args: argparse.Namespace) -> str:
+    if args.command != "run":
+        return ""
+    return "; a started run writes a checkpoint first (continue with --resume DIR)"
+
+
+def _exit_on_sigterm():
+    """SIGTERM outside a running simulation (which handles it itself: checkpoint, then
+    exit 143) also ends the command with status 143, running ``finally`` blocks on the way
+    (cache locks, temporary files). Returns the previous handler, or None off the main
+    thread."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def stop(signum: int, frame: object) -> None:
+        raise SystemExit(EXIT_SIGTERM)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    return signal.SIG_DFL if previous is None else previous
 
 
 if __name__ == "__main__":
