@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/poregrain run --out runs/demo
+	$(BIN)/poregrain run --out runs/demo --overwrite
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
