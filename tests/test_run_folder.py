@@ -302,3 +302,14 @@ def test_sigterm_while_preparing_exits_143(tmp_path):
     assert "terminated (SIGTERM)" in err and "Traceback" not in err
     leftovers = [p.name for p in (tmp_path / "cold").glob("*") if not p.name.endswith(".lock")]
     assert leftovers == []  # the layer was not finished: no cache file, no temporary
+
+
+def test_sigint_exits_130(monkeypatch, capsys):
+    import poregrain.runner
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt  # what Simulation.run raises after its SIGINT checkpoint
+
+    monkeypatch.setattr(poregrain.runner, "run_case", interrupted)
+    assert main(["run", *TINY, "--out", "unused"]) == 130
+    assert "interrupted (SIGINT)" in capsys.readouterr().err
