@@ -209,3 +209,62 @@ def test_dask_local_cluster(tmp_path: Path) -> None:
     assert rec["error"] is None and rec["stop_reason"] == "stop_time"
     assert rec["pid"] != __import__("os").getpid()  # ran on the cluster's worker
     assert (tmp_path / "dask" / "report.md").exists()
+
+
+def test_claims_on_ensembles_use_means_and_show_the_spread() -> None:
+    runs = {}
+    for i, r in enumerate((-0.55, -0.65, -0.75), start=1):
+        runs[f"D7/r{i}"] = _analysis(correlations={"r_rate": r, "r_porosity": 0.05})
+    for i, count in enumerate((0, 2, 2), start=1):
+        runs[f"D11/r{i}"] = _analysis(liquefaction={"count": count, "raw": {"count": 5}})
+        runs[f"D12/r{i}"] = _analysis(liquefaction={"count": 1, "raw": {"count": 3}})
+    runs["D3/r1"] = _analysis()
+    runs["D3/r2"] = _analysis(liquefaction={"count": 1})
+    claims = {c["key"]: c for c in campaign.evaluate_claims(runs)}
+    rate = claims["rate_not_porosity"]
+    assert rate["holds"] == "yes" and rate["realisations"]["D7"] == 3
+    assert "D7 (n=3): r(P̄,dΦ/dt) -0.65 ± 0.06" in rate["ours"]
+    assert claims["liquefaction_d11_d12"]["holds"] == "yes"  # mean counts 1.33 and 1
+    assert "raw μ_a ≤ 0 dips 5" in claims["liquefaction_d11_d12"]["ours"]
+    # one event in any realisation of D1-D5 breaks "no liquefaction"
+    assert claims["no_liquefaction_d1_d5"]["holds"] == "no"
+    runs["D11/r1"] = _analysis(liquefaction={"count": 0})
+    runs["D11/r2"] = _analysis(liquefaction={"count": 0})
+    assert campaign.evaluate_claims(runs)[3]["holds"] == "no"  # D11 mean 0.67 < 1
+
+
+def test_mean_se() -> None:
+    from poregrain.analysis.claims import mean_se
+
+    mean, se, n = mean_se([1.0, 3.0, float("nan")])
+    assert (mean, n) == (2.0, 2) and se == pytest.approx(1.0)
+    assert mean_se([])[2] == 0
+
+
+def test_realisations_run_with_their_own_seeds(tmp_path: Path) -> None:
+    out = tmp_path / "ens"
+    result = campaign.run_campaign(
+        "table1",
+        out,
+        workers=2,
+        duration=0.001,
+        presets=["D1"],
+        overrides=TINY,
+        log=_quiet,
+        realisations=2,
+    )
+    assert set(result["runs"]) == {"D1/r1", "D1/r2"}
+    seeds = [
+        json.loads((out / "D1" / f"r{i}" / "summary.json").read_text())["config"]["run"]["seed"]
+        for i in (1, 2)
+    ]
+    assert seeds == [1, 2]
+    claims = {c["key"]: c for c in result["claims"]}
+    assert claims["fig18_slope"]["realisations"] == {"D1": 2}
+    assert "D1 (n=2)" in claims["fig18_slope"]["ours"]
+    again = campaign.run_campaign(
+        "table1", out, duration=0.001, presets=["D1"], overrides=TINY, log=_quiet, realisations=2
+    )
+    assert {r["action"] for r in again["runs"].values()} == {"skip"}
+    with pytest.raises(ConfigError, match="realisations"):
+        campaign.run_campaign("table1", out, presets=["D1"], realisations=0, log=_quiet)

@@ -20,8 +20,8 @@ the wall time per run, the figures (each run's time series, a Fig. 18-style slop
 Fig. 15d/16c-style plot) and the claims table: each claim with the paper's number, ours and
 whether it holds. A claim whose runs are missing is marked "not evaluated".
 
-CLI: ``poregrain campaign table1 --out DIR [--workers N] [--duration S] [--presets D1,D2]
-[--scheduler ADDRESS] [--set KEY=VALUE] [--doc PATH]``.
+CLI: ``poregrain campaign table1 --out DIR [--workers N] [--realisations N] [--duration S]
+[--presets D1,D2] [--scheduler ADDRESS] [--set KEY=VALUE] [--doc PATH]``.
 """
 
 from __future__ import annotations
@@ -56,12 +56,15 @@ CAMPAIGNS: dict[str, tuple[str, ...]] = {
 LEGS_FILE = "campaign_legs.json"
 SKIP, RESUME, FRESH = "skip", "resume", "fresh"
 
-#: Claim thresholds (our reading of "good correlation", "good fit").
-R_GOOD = 0.5  # |r(P̄, dΦ/dt)| at least this, and above |r(P̄, Φ)|
-SLOPE_FACTOR = 2.0  # Fig. 18: fitted / ηζ²/(2k0) within [1/2, 2]
-EQ34_TOLERANCE = 0.10  # Figs. 15d/16c: fitted / Eq. 34 within ±10 %
-U14_PRESSURE_SHARE = 0.9  # late P̄/σ_n at least this
-U14_FRICTION = 0.05  # late |μ_a| at most this
+from poregrain.analysis.claims import (  # noqa: E402  (re-exported: the campaign's claims)
+    CLAIMS,
+    EQ34_TOLERANCE,
+    R_GOOD,
+    SLOPE_FACTOR,
+    U14_FRICTION,
+    U14_PRESSURE_SHARE,
+    evaluate_claims,
+)
 
 
 # ----------------------------------------------------------------------------- planning
@@ -223,8 +226,14 @@ def run_campaign(
     analyze: bool = True,
     log: Callable[[str], None] | None = None,
     doc: str | os.PathLike | None = None,
+    realisations: int = 1,
 ) -> dict[str, Any]:
     """Run a campaign's presets into ``out/<preset>/`` and write ``out/report.md``.
+
+    With ``realisations`` = N > 1 each preset runs N times, with packing seeds
+    ``run.seed`` = s, s+1, …, s+N−1 (s the preset's seed, 1 by default), into
+    ``out/<preset>/r<i>/``; the claims are then judged on mean ± standard error over the
+    realisations (:mod:`poregrain.analysis.claims`).
 
     Args:
         name: campaign (:data:`CAMPAIGNS`; ``"table1"``: D1…D12, U13, U14).
@@ -238,9 +247,11 @@ def run_campaign(
         analyze: analyse each run (``analysis.json``) and evaluate the claims.
         log: one-line progress messages (default stderr).
         doc: also write the report to this markdown file (e.g. ``docs/reproduction.md``).
+        realisations: runs per preset (different packing seeds).
 
     Returns:
-        ``{"name", "out", "runs": {preset: record}, "claims": [...], "report": path}``.
+        ``{"name", "out", "runs": {run: record}, "claims": [...], "report": path}``; a run
+        is the preset's name, or ``"<preset>/r<i>"`` with several realisations.
 
     Raises:
         ConfigError: unknown campaign or preset, bad override, or a folder holding another
@@ -258,8 +269,28 @@ def run_campaign(
         raise ConfigError("no presets to run", "presets", "")
     if int(workers) < 1:
         raise ConfigError(f"workers must be at least 1, not {workers}", "workers", workers)
+    given = realisations
+    try:
+        realisations = int(str(given))
+    except (TypeError, ValueError):
+        realisations = 0
+    if realisations < 1:
+        raise ConfigError(
+            f"realisations must be a whole number >= 1, not {given!r}", "realisations", given
+        )
     root = Path(out)
-    configs = {p: _config_for(p, duration, overrides) for p in names}
+    presets_of = names
+    configs: dict[str, Any] = {}
+    for p in presets_of:
+        base = _config_for(p, duration, overrides)
+        if realisations == 1:
+            configs[p] = base
+            continue
+        seed = int(base["run"]["seed"])
+        for i in range(1, realisations + 1):
+            extra = [*overrides, f"run.seed={seed + i - 1}"]
+            configs[f"{p}/r{i}"] = _config_for(p, duration, extra)
+    names = list(configs)
     plans = {p: plan_run(root / p, configs[p]) for p in names}
     root.mkdir(parents=True, exist_ok=True)
     for p in names:
@@ -278,7 +309,12 @@ def run_campaign(
             state = rec["error"] or rec.get("stop_reason")
             say(f"campaign {name}: {rec['preset']} done ({state}, {rec['leg_wall_s']:.1f} s)")
     ordered = {p: records[p] for p in names if p in records}
-    settings = {"duration": duration, "overrides": list(overrides), "presets": names}
+    settings = {
+        "duration": duration,
+        "overrides": list(overrides),
+        "presets": list(presets_of),
+        "realisations": realisations,
+    }
     report = write_report(root, ordered, name=name, analyze=analyze, settings=settings, doc=doc)
     data = json.loads((root / "campaign.json").read_text())
     data["report"] = str(report)
@@ -358,160 +394,7 @@ def _result(future: Any, job: tuple) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------- claims
-def _num(value: Any) -> float:
-    return float(value) if isinstance(value, int | float) else math.nan
-
-
-def _g(analysis: Mapping[str, Any] | None, *path: str) -> float:
-    cur: Any = analysis
-    for key in path:
-        if not isinstance(cur, Mapping):
-            return math.nan
-        cur = cur.get(key)
-    return _num(cur)
-
-
-def _f(x: float, spec: str = ".3g") -> str:
-    return format(x, spec) if math.isfinite(x) else "n/a"
-
-
-#: (key, claim, runs, paper's statement/number). Evaluated by :func:`evaluate_claims`.
-CLAIMS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
-    (
-        "rate_not_porosity",
-        "Drained, De ≪ 1: P̄ follows dΦ/dt, not Φ (Fig. 9)",
-        tuple(f"D{i}" for i in range(1, 8)),
-        "good correlation of P̄ with dΦ/dt, none with Φ (Fig. 9, D7; no r printed)",
-    ),
-    (
-        "fig18_slope",
-        "Fig. 18: slope of P extremum vs −dΦ/dt = ηζ²/(2k0), within a factor 2 across k0",
-        tuple(f"D{i}" for i in range(1, 11)),
-        "'good fit' to ηζ²/(2k0) over k0 = 1.97e-14…1.97e-10 m² (log-log)",
-    ),
-    (
-        "eq34_undrained",
-        "Figs. 15d/16c: undrained ΔP̄/(−ΔΦ) within 10 % of Eq. 34, 1/(βΦ0(1−Φ0))",
-        ("U13", "U14"),
-        "'good fit' with Φ0 = 0.1719 (U13: 1.56e10 Pa) and 0.2385 (U14: 1.22e10 Pa)",
-    ),
-    (
-        "liquefaction_d11_d12",
-        "Transient liquefaction (μ_a ≤ 0) in D11 and D12",
-        ("D11", "D12"),
-        "D11: μ_a < 0 at t = 0.32 s, P̄ ≈ 1.9 MPa; D12: P̄ ≈ 2.4 MPa ≈ σ_n (LP 2.8, 1.4)",
-    ),
-    (
-        "no_liquefaction_d1_d5",
-        "No liquefaction in D1–D5",
-        tuple(f"D{i}" for i in range(1, 6)),
-        "μ_a > 0 throughout; P̄ peaks 1–2 orders below σ_n (LP ≤ 2.8e-3)",
-    ),
-    (
-        "u13_hardening",
-        "U13 dilatancy hardening: P̄ < 0 and μ_a rises as P̄ falls",
-        ("U13",),
-        "P̄ decreases with dilation (Fig. 15b), μ_a increases (Fig. 15c)",
-    ),
-    (
-        "u14_steady_liquefaction",
-        "U14 steady liquefaction: P̄ → σ_n, μ_a → 0",
-        ("U14",),
-        "P = σ_n = 2.4 MPa and μ_a = 0 until the end (Fig. 16)",
-    ),
-)
-
-
-def _judge(key: str, runs: Mapping[str, Mapping[str, Any]]) -> tuple[bool, str]:
-    """(holds, our numbers) for one claim over the present runs' analyses."""
-    parts: list[str] = []
-    ok = True
-    for run, a in runs.items():
-        if key == "rate_not_porosity":
-            r_rate = _g(a, "correlations", "r_rate")
-            r_phi = _g(a, "correlations", "r_porosity")
-            good = r_rate <= -R_GOOD and abs(r_rate) > abs(r_phi)
-            parts.append(f"{run}: r(P̄,dΦ/dt) {_f(r_rate, '.2f')}, r(P̄,Φ) {_f(r_phi, '.2f')}")
-        elif key == "fig18_slope":
-            ratio = _g(a, "extremum_slope", "ratio_eq36")
-            ratio_m = _g(a, "extremum_slope", "ratio_model")
-            good = 1.0 / SLOPE_FACTOR <= ratio <= SLOPE_FACTOR
-            parts.append(
-                f"{run}: {_f(_g(a, 'extremum_slope', 'slope'))} Pa s = {_f(ratio, '.2f')}× "
-                f"ηζ²/2k0 ({_f(ratio_m, '.2f')}× with 1/(1−Φ))"
-            )
-        elif key == "eq34_undrained":
-            ratio = _g(a, "undrained", "ratio")
-            good = abs(ratio - 1.0) <= EQ34_TOLERANCE
-            parts.append(
-                f"{run}: {_f(_g(a, 'undrained', 'slope'))} Pa = {_f(ratio, '.3f')}× Eq. 34 "
-                f"(Φ0 = {_f(_g(a, 'undrained', 'phi_initial'), '.4f')})"
-            )
-        elif key in ("liquefaction_d11_d12", "no_liquefaction_d1_d5"):
-            count = _g(a, "liquefaction", "count")
-            good = count >= 1 if key == "liquefaction_d11_d12" else count == 0
-            events = (a or {}).get("liquefaction", {}).get("events") or []
-            mu_min = _g(a, "liquefaction", "friction_min")
-            text = f"{run}: {_f(count, '.0f')} event(s), min μ_a {_f(mu_min, '.2f')}"
-            if events:
-                ev = events[0]
-                text += (
-                    f", first at {_f(_num(ev.get('start')), '.3g')} s, P̄ "
-                    f"{_f(_num(ev.get('pressure_mean')) * 1e-6, '.2f')} MPa"
-                )
-            parts.append(text)
-        elif key == "u13_hardening":
-            p = _g(a, "steady", "pressure_mean_run")
-            r = _g(a, "steady", "r_friction_pressure")
-            good = p < 0.0 and r < 0.0
-            parts.append(
-                f"{run}: mean P̄ {_f(p * 1e-6, '.3g')} MPa, r(μ_a, P̄) {_f(r, '.2f')}, μ_a "
-                f"{_f(_g(a, 'steady', 'friction_initial'), '.2f')} → "
-                f"{_f(_g(a, 'steady', 'friction'), '.2f')}"
-            )
-        elif key == "u14_steady_liquefaction":
-            share = _g(a, "steady", "pressure_over_sigma_n")
-            mu = _g(a, "steady", "friction")
-            good = share >= U14_PRESSURE_SHARE and abs(mu) <= U14_FRICTION
-            parts.append(
-                f"{run}: late P̄/σ_n {_f(share, '.2f')}, μ_a {_f(mu, '.3f')}, contacts carry "
-                f"{_f(_g(a, 'steady', 'contact_share'), '.2f')} of σ_n"
-            )
-        else:  # pragma: no cover
-            raise KeyError(key)
-        ok = ok and bool(good)
-    return ok, "; ".join(parts)
-
-
-def evaluate_claims(analyses: Mapping[str, Mapping[str, Any] | None]) -> list[dict[str, Any]]:
-    """Each claim of :data:`CLAIMS` against the runs' analyses (``analysis.json`` data).
-
-    Returns:
-        ``[{"key", "claim", "runs", "paper", "ours", "holds", "missing"}]`` where ``holds``
-        is ``"yes"``, ``"no"``, or ``"not evaluated"`` (none of its runs analysed); with
-        some runs missing it is judged on the others and ``missing`` lists the rest.
-    """
-    out = []
-    for key, claim, runs, paper in CLAIMS:
-        present = {r: analyses[r] for r in runs if analyses.get(r)}
-        missing = [r for r in runs if r not in present]
-        if present:
-            ok, ours = _judge(key, present)
-            holds = "yes" if ok else "no"
-        else:
-            ours, holds = "—", "not evaluated"
-        out.append(
-            {
-                "key": key,
-                "claim": claim,
-                "runs": list(runs),
-                "paper": paper,
-                "ours": ours,
-                "holds": holds,
-                "missing": missing,
-            }
-        )
-    return out
+from poregrain.analysis.claims import _f, _g, _num  # noqa: E402
 
 
 # ----------------------------------------------------------------------------- report
@@ -617,7 +500,11 @@ def write_report(
         "1/(1−Φ) that Eq. 51 drops from Eq. 47 — both ratios are given); Eq. 34 within "
         f"±{EQ34_TOLERANCE:.0%}; U14 late (last 20 %) P̄/σ_n ≥ {U14_PRESSURE_SHARE} and "
         f"|μ_a| ≤ {U14_FRICTION}. k0 = Eq. 24 at Φ = 0.2 (Table 1, footnote c); "
-        "ζ = max wall height / 2 (footnote b). dΦ/dt is the model's own porosity rate.",
+        "ζ = max wall height / 2 (footnote b). dΦ̄/dt is the change of the layer porosity "
+        "over each run's window (2.78 τ1, τ1 its slowest drainage time; docs/physics.md); "
+        "events are sustained μ_a ≤ 0 with the load on the fluid (EVENT_CRITERION, "
+        "docs/physics.md). With several realisations every number is mean ± standard error "
+        "and the rule applies to the means (`poregrain.analysis.claims`).",
         "",
         "## Runs and wall time",
         "",
@@ -796,6 +683,7 @@ def _campaign_command(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             overrides=args.set or [],
             doc=args.doc,
+            realisations=args.realisations,
         )
     except (PoregrainError, ValueError) as err:
         print(f"poregrain campaign: error: {str(err).splitlines()[0]}", file=sys.stderr)
@@ -830,4 +718,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="override for every run, e.g. --set layer.rows=6 (repeatable)",
     )
     p.add_argument("--doc", help="also write the report there, e.g. docs/reproduction.md")
+    p.add_argument(
+        "--realisations",
+        default="1",
+        help="runs per preset with packing seeds s, s+1, ... into <preset>/r<i>/ (default 1)",
+    )
     p.set_defaults(func=_campaign_command)
