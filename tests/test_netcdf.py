@@ -230,3 +230,36 @@ def test_lammps_without_snapshots(tmp_path):
     make_run(tmp_path, steps=20, snapshot_every=None)
     with pytest.raises(ValueError, match="no snapshots"):
         export_lammps(tmp_path)
+
+
+def test_resume_truncates_the_snapshot_rows(tmp_path):
+    """A resumed run drops the root rows of the snapshots after the checkpoint, as it
+    drops their groups: the netCDF variables match an unbroken run's."""
+    import h5py
+
+    from test_hdf5 import _real_run
+
+    _real_run(tmp_path / "a", 200, tmp_path / "ca")
+    _real_run(tmp_path / "b", 120, tmp_path / "cb", checkpoint_at_end=True)
+    _real_run(tmp_path / "b", 200, tmp_path / "cb", pickup=True)
+    with (
+        h5py.File(tmp_path / "a" / "output.h5") as fa,
+        h5py.File(tmp_path / "b" / "output.h5") as fb,
+    ):
+        assert len(fb["snapshot_time"]) == len(fb["snapshots"]) == len(fa["snapshots"])
+        for name in ("snapshot_time", "snapshot_iteration", "pressure", "grid_y", "time"):
+            np.testing.assert_array_equal(fb[name][()], fa[name][()])
+
+
+def test_output_named_like_a_snapshot_variable_is_skipped(tmp_path):
+    from poregrain.write.hdf5 import HDF5Writer
+    from test_hdf5 import FakeModel, FakeSimulation
+
+    sim = FakeSimulation(FakeModel())
+    outputs = {"pressure": lambda m: 1.0, "mu": lambda m: 0.5}
+    sim.add(HDF5Writer(tmp_path, outputs=outputs, schedule=10, snapshot_schedule=10))
+    with pytest.warns(UserWarning, match="'pressure' skipped"):
+        sim.run(30)
+    ts = read_timeseries(tmp_path)
+    assert set(ts) == {"time", "iteration", "mu"}
+    assert read_snapshot(tmp_path)["pressure"].ndim == 2
