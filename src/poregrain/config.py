@@ -288,8 +288,18 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
             _nonneg(
                 "preparation_friction",
                 0.1,
-                "grain friction during compaction (0.1 gives 2D porosity 0.177 for the "
+                "grain friction during compaction (0.1 gives 2D porosity 0.174 for the "
                 "24x70 layer at 2.4 MPa; the paper reports 0.1719)",
+            ),
+            Field(
+                "rattler_contacts",
+                int,
+                3,
+                "loose preparation: free grains with fewer contacts are removed, repeatedly "
+                "(3: the 2D stability count of a nearly frictionless disc, gives 0.238 for the "
+                "24x70 layer at 2.4 MPa, the paper 0.2385; 1: only grains without contacts, "
+                "the paper's literal rule, gives 0.184)",
+                minimum=1,
             ),
             Field(
                 "packing_cache",

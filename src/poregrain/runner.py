@@ -379,6 +379,7 @@ def build_model(
         seed=config["run"]["seed"],
         preparation=lay["preparation"],
         friction=lay["preparation_friction"],
+        rattler_contacts=lay["rattler_contacts"],
         cache=lay["packing_cache"] or None,
     )
     report["seconds"] = time.perf_counter() - t0
@@ -545,6 +546,9 @@ def run_case(
             "grain_steps_per_s": steps * model.state.n / wall if wall > 0 else math.nan,
             "time_step": info["time_step"],
             "preparation": info["preparation"],
+            # the layer porosity (grains' area between the wall lines) at t0: the number of
+            # the run header, of the time series' first row and of the analysis' phi_initial
+            "initial_porosity": info["preparation"]["porosity"],
             "model": model.describe(),
             "provenance": provenance,
         }

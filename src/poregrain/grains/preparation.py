@@ -12,7 +12,9 @@ does not say how; we:
    less than ``tolerance`` over the last chunk, and the kinetic energy per grain is below
    1e-9 of the elastic work scale; velocities and spins are then zeroed.
 
-The ``"loose"`` variant (U14) then removes every free grain that has no contact.
+The ``"loose"`` variant (U14) then removes the free grains that carry no load: those with
+fewer than ``rattler_contacts`` contacts (default 3, the 2D stability count of a nearly
+frictionless disc), repeatedly until none is left (docs/physics.md, "Preparation").
 
 Packings are cached as ``.npz`` files keyed by every parameter that shapes them, so a layer
 is prepared once per machine and reused (``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
@@ -190,17 +192,34 @@ def compact(
     }
 
 
-def remove_rattlers(state: GrainState, box: Box, contact: HertzMindlin) -> GrainState:
-    """Remove every free grain without a contact (the paper's "loose" preparation, U14)."""
+def remove_rattlers(
+    state: GrainState, box: Box, contact: HertzMindlin, min_contacts: int = 1
+) -> GrainState:
+    """Remove the free grains that carry no load: the paper's "loose" preparation (U14).
+
+    Free grains with fewer than ``min_contacts`` touching neighbours (free or wall grains)
+    are removed, repeatedly — a removal can leave a neighbour below the count — until none
+    is left (the ``min_contacts``-core of the contact network). ``min_contacts = 1`` is the
+    paper's literal rule ("all grains that have no contacting neighbors"); ``3`` is the
+    stability count of a nearly frictionless disc in 2D (d + 1 contacts), the usual rattler
+    definition of jammed packings, for a layer compacted with low friction.
+    """
     from ..model import Model
 
     model = Model(state, box, contact, ShearWalls(shear_velocity=0.0))
     pairs, fn, _ = model.contact_forces()
-    touched = np.zeros(state.n, dtype=bool)
-    touched[pairs[fn > 0].ravel()] = True
+    pairs = pairs[fn > 0]
     keep = np.ones(state.n, dtype=bool)
-    keep[: state.n_free] = touched[: state.n_free]
-    n_free = int(keep[: state.n_free].sum())
+    nf = state.n_free
+    while True:
+        live = keep[pairs[:, 0]] & keep[pairs[:, 1]]
+        count = np.bincount(pairs[live].ravel(), minlength=state.n)
+        drop = keep & (count < int(min_contacts))
+        drop[nf:] = False
+        if not drop.any():
+            break
+        keep &= ~drop
+    n_free = int(keep[:nf].sum())
     return GrainState(
         state.position[keep],
         state.velocity[keep],
@@ -222,6 +241,7 @@ def prepare_layer(
     seed: int = 1,
     preparation: str = "dense",
     friction: float = 0.1,
+    rattler_contacts: int = 3,
     cache: str | os.PathLike | None = None,
     use_cache: bool = True,
     progress: Callable[[int, dict], None] | None = None,
@@ -237,6 +257,8 @@ def prepare_layer(
         seed: RNG seed of the packing.
         preparation: ``"dense"`` or ``"loose"`` (rattlers removed after compaction).
         friction: contact friction during compaction.
+        rattler_contacts: ``"loose"`` removes the free grains with fewer contacts than this,
+            repeatedly (:func:`remove_rattlers`).
         cache: cache directory (default ``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
         use_cache: read/write the cache.
         progress: ``progress(steps, diagnostics)`` after each chunk.
@@ -276,7 +298,8 @@ def prepare_layer(
             report["cache"] = str(path) if use_cache else ""
             report["from_cache"] = False
     if preparation == "loose":
-        state = remove_rattlers(state, box, contact)
+        state = remove_rattlers(state, box, contact, rattler_contacts)
         report["removed_rattlers"] = int(columns * rows - state.n_free)
+        report["rattler_contacts"] = int(rattler_contacts)
         report["porosity"] = layer_porosity(state, box)
     return state, box, report
