@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test slow bench lint format clean clean-cache venv
+.PHONY: demo test slow bench lint format clean clean-cache venv docs
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -13,6 +13,13 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 venv: $(STAMP)
+
+$(VENV)/.installed-docs: $(STAMP)
+	$(BIN)/pip install -q -e '.[test,docs]'
+	touch $@
+
+docs: $(VENV)/.installed-docs  # the docs and the API reference (from the docstrings) into site/
+	$(BIN)/mkdocs build --strict
 
 demo: $(STAMP)
 	$(BIN)/poregrain run --out runs/demo --overwrite
@@ -39,4 +46,4 @@ clean-cache:
 	rm -rf .cache/numba
 
 clean: clean-cache
-	rm -rf $(VENV) runs build *.egg-info
+	rm -rf $(VENV) runs build *.egg-info site

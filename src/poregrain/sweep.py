@@ -533,10 +533,14 @@ def _sweep_command(args: argparse.Namespace) -> int:
     except (PoregrainError, ValueError) as err:
         print(f"poregrain sweep: error: {str(err).splitlines()[0]}", file=sys.stderr)
         return 2
-    runs, errs = ds["run"].values.ravel(), ds["error"].values.ravel()
-    stops = ds["stop_reason"].values.ravel()
-    failed = [str(r) for r, e in zip(runs, errs) if e and not (only is not None and e == _MISSING)]
-    waiting = [str(r) for r, e, s in zip(runs, errs, stops) if not e and s != "stop_time"]
+    # with --only, what this command ran (another task's runs are that task's business)
+    mine = {sweep.runs[i].name for i in only} if only is not None else None
+    rows = zip(
+        ds["run"].values.ravel(), ds["error"].values.ravel(), ds["stop_reason"].values.ravel()
+    )
+    rows = [(str(r), e, s) for r, e, s in rows if mine is None or str(r) in mine]
+    failed = [r for r, e, _ in rows if e]
+    waiting = [r for r, e, s in rows if not e and s != "stop_time"]
     print(f"results: {Path(args.out) / SWEEP_FILE}")
     if waiting:
         print(f"unfinished runs (run the same command again to continue): {', '.join(waiting)}")

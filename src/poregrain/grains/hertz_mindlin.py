@@ -1,6 +1,6 @@
 """Hertz–Mindlin contact law with damping and Coulomb friction (Goren et al. 2011, Eqs. 4–7).
 
-Readings made explicit (``../shared/design/model.md`` §2):
+Readings of the paper made explicit (docs/physics.md):
 
 * Eq. 5 prints ``sqrt(2E)``; only ``sqrt(2)·E`` gives newtons, so
   ``k̃_n = √2 E / (3(1−ν²)) · (R_ij ξ)^½`` and ``k̃_s = 2√2 E / ((2−ν)(1+ν)) · (R_ij ξ)^½``
