@@ -4,6 +4,8 @@ site_description: Fluid-filled granular layers under shear (Goren et al. 2011)
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  hooks/
 theme:
   name: mkdocs
 nav:

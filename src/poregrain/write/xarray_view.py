@@ -151,14 +151,14 @@ def open_fields(directory: str | os.PathLike) -> Any:
         Dataset on dims ``time`` (snapshot times [s]), and where present:
 
         * ``pressure`` [Pa], ``porosity_field`` [1] on ``(time, y, x)``, with coordinate
-          ``x`` [m] and ``y`` [m] (the first snapshot's grid); if the grid's y moves with
-          the walls, the exact node heights are in the coordinate ``grid_y (time, y)``;
+            ``x`` [m] and ``y`` [m] (the first snapshot's grid); if the grid's y moves with
+            the walls, the exact node heights are in the coordinate ``grid_y (time, y)``;
         * grain arrays ``radius`` [m], ``omega`` [rad/s], ``group``, ``contact_stress``
-          [Pa], ``position_x``, ``position_y`` [m], ``velocity_x``, ``velocity_y`` [m/s]
-          on ``(time, grain)`` (padded with NaN/-1 if the grain count changes);
+            [Pa], ``position_x``, ``position_y`` [m], ``velocity_x``, ``velocity_y`` [m/s]
+            on ``(time, grain)`` (padded with NaN/-1 if the grain count changes);
         * contacts ``contact_pairs (time, contact, end)`` (-1 padded),
-          ``contact_normal_force``, ``contact_tangential_force`` [N] on ``(time, contact)``
-          (NaN padded, as the number of contacts changes between snapshots);
+            ``contact_normal_force``, ``contact_tangential_force`` [N] on ``(time, contact)``
+            (NaN padded, as the number of contacts changes between snapshots);
         * ``iteration``, ``y_bottom``, ``y_top`` [m] on ``time``.
 
         Empty (no variables) if the run stored no snapshots.
