@@ -165,3 +165,18 @@ def test_cli(finished, tmp_path: Path, capsys) -> None:
     assert "out of range" in capsys.readouterr().err
     assert main(["sweep", str(path), "--out", str(out), "--only", "1"]) == 0
     assert "results:" in capsys.readouterr().out
+
+
+def test_dask_local_cluster(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    spec = sw.load_sweep({"set": TINY, "vary": {"walls.shear_velocity": [0.5]}})
+    with distributed.LocalCluster(
+        n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        ds = sw.run_sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, log=_quiet)
+    assert dict(ds.sizes) == {"walls.shear_velocity": 1, "realisation": 1}
+    assert str(ds["stop_reason"].values[0, 0]) == "stop_time"
+    legs = json.loads(
+        (tmp_path / "dask" / "shear_velocity=0.5_r0" / "campaign_legs.json").read_text()
+    )
+    assert legs[0]["host"] and legs[0]["action"] == "fresh"
