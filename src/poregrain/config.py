@@ -257,7 +257,13 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
                 note="0 = none",
             ),
             _positive("checkpoint_interval", 300.0, "wall time between checkpoints", "s"),
-            _positive("output_interval", 1e-4, "simulated time between scalar outputs", "s"),
+            _positive(
+                "output_interval",
+                1e-5,
+                "simulated time between scalar outputs (Φ̄, P̄, P extrema, μ_a; fine enough "
+                "for the rate windows of the drained analysis, docs/physics.md)",
+                "s",
+            ),
             _positive("snapshot_interval", 5e-3, "simulated time between field snapshots", "s"),
             _f(
                 "steady_from",
