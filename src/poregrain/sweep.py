@@ -203,6 +203,10 @@ def load_sweep(
         if not base_file.is_file():
             raise _error(f"base config file {base_file} does not exist{where}", "base", base)
         base = str(base_file)
+    else:
+        from poregrain.config import _resolve_preset
+
+        base = _resolve_preset(base)  # unknown preset: did-you-mean and the list
     realisations = data.get("realisations", 1)
     if isinstance(realisations, bool) or not isinstance(realisations, int) or realisations < 1:
         raise _error(
@@ -233,15 +237,22 @@ def load_sweep(
         )
     fixed_overrides = [_override(k, v, where) for k, v in fixed.items()]
 
-    def config(overrides: Sequence[str]) -> Any:
-        if is_file:
-            return load_config(base, overrides=overrides)
-        return load_config(preset=base, overrides=overrides)
+    def config(overrides: Sequence[str], table: str) -> Any:
+        from poregrain.errors import ConfigError
 
-    seed = int(config(fixed_overrides)["run"]["seed"])
+        try:
+            if is_file:
+                return load_config(base, overrides=overrides)
+            return load_config(preset=base, overrides=overrides)
+        except ConfigError as err:  # name the sweep file's table, not a --set option
+            text = re.sub(r" \(in --set [^)]*\)", "", str(err))
+            loc = f"[{table}] of {name}" if name else f"[{table}]"
+            raise ConfigError(f"{text} (in {loc})", err.key, err.value, err.allowed) from None
+
+    seed = int(config(fixed_overrides, "set")["run"]["seed"])
     for key, values in vary.items():  # each value once: names the key and value at fault
         for value in values:
-            config([*fixed_overrides, _override(key, value, where)])
+            config([*fixed_overrides, _override(key, value, where)], "vary")
     sweep = Sweep(base, is_file, realisations, fixed, vary, seed, name)
     keys = list(vary)
     short = _short_names(keys)
