@@ -340,6 +340,13 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
                 choices=("natural", "literal"),
             ),
             _positive("density", 2640.0, "grain density ρ_s", "kg/m³"),
+            Field(
+                "tangential_stiffness",
+                str,
+                "paper",
+                'Eq. 7 as printed, k_s/k_n = 2.57 ("paper"), or Mindlin\'s 8G*a, 1.29 ("mindlin")',
+                choices=("paper", "mindlin"),
+            ),
         ),
     ),
     _SectionSchema(

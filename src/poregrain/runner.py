@@ -362,6 +362,7 @@ def build_model(
         damping=g["damping"],
         damping_mode=g["damping_mode"],
         density=g["density"],
+        tangential_stiffness=g["tangential_stiffness"],
     )
     lay = config["layer"]
     w = config["walls"]

@@ -121,3 +121,25 @@ def test_slides_at_coulomb_limit():
     dx, vx, fn, ft = _grain_on_flat(1.1)
     assert dx > 1e-6 and vx > 0
     assert abs(abs(ft) - 0.5 * fn) / (0.5 * fn) < 1e-6
+
+
+@pytest.mark.parametrize("nu", [0.0, 0.25, 0.4])
+def test_eq7_stiffness_ratio_both_readings(nu) -> None:
+    from poregrain.grains.hertz_mindlin import HertzMindlin
+
+    paper = HertzMindlin(poisson_ratio=nu)
+    mindlin = HertzMindlin(poisson_ratio=nu, tangential_stiffness="mindlin")
+    # printed Eq. 7 over Eq. 5 (secant k_n = F_n/ξ): 6(1−ν)/(2−ν)
+    assert paper.tangential_prefactor / paper.normal_prefactor == pytest.approx(
+        6 * (1 - nu) / (2 - nu), rel=1e-12
+    )
+    # Mindlin: k_t = 8 G* a, G* = E/(4(1+ν)(2−ν)), a = √(R ξ)/√2 (R the harmonic mean,
+    # twice the reduced radius), against the same secant k_n = (4/3) E/(2(1−ν²)) √(R ξ/2)·√2
+    e = mindlin.young_modulus
+    g_star = e / (4 * (1 + nu) * (2 - nu))
+    e_star = e / (2 * (1 - nu**2))
+    assert mindlin.tangential_prefactor / mindlin.normal_prefactor == pytest.approx(
+        8 * g_star / (4.0 / 3.0 * e_star), rel=1e-12
+    )
+    with pytest.raises(Exception, match="tangential_stiffness"):
+        HertzMindlin(tangential_stiffness="hooke")

@@ -12,6 +12,10 @@ Readings of the paper made explicit (docs/physics.md):
   takes γ in s⁻¹, force ``γ m_ij ξ̇`` — negligible at contact frequencies of ~10⁶ s⁻¹, so
   collisions are nearly elastic. The default is the one that dissipates; the restitution
   coefficient of each reading is measured in ``tests/test_contact.py`` and in the docs.
+* Eq. 7 as printed gives k̃_s/k̃_n = 6(1−ν)/(2−ν) ≈ 2.57; Mindlin's tangential stiffness
+  8G*a (G* = G/(2(2−ν)) for like grains) against the same secant normal stiffness
+  k̃_n = F_n/ξ gives 3(1−ν)/(2−ν) ≈ 1.29. ``tangential_stiffness = "paper"`` (default)
+  or ``"mindlin"`` (docs/physics.md says what the choice changes).
 * The normal force is clipped at zero (no attraction). Sliding caps ``|k̃_s Δs|`` at
   ``μ F_n`` and keeps the spring at the Coulomb limit.
 """
@@ -27,6 +31,11 @@ from ..checks import require, require_choice
 
 DAMPING_MODES = {"natural": 0, "literal": 1}
 
+#: Readings of Eq. 7: ``"paper"`` as printed, k̃_s/k̃_n = 6(1−ν)/(2−ν) (2.57 at ν = 0.25);
+#: ``"mindlin"``, Mindlin's k_t = 8G*a against the same secant k̃_n = F_n/ξ,
+#: k̃_s/k̃_n = 3(1−ν)/(2−ν) (1.29), i.e. half the printed value.
+TANGENTIAL_STIFFNESS = ("paper", "mindlin")
+
 
 @dataclass(frozen=True)
 class HertzMindlin:
@@ -39,6 +48,16 @@ class HertzMindlin:
         damping: γ of Eq. 4, default 0.8 (units set by ``damping_mode``).
         damping_mode: ``"natural"`` (γ in units of √(k̃_n/m_ij)) or ``"literal"`` (γ in s⁻¹).
         density: ρ_s [kg/m³], default 2640 (quartz).
+        tangential_stiffness: reading of Eq. 7, ``"paper"`` (as printed, default) or
+            ``"mindlin"`` (8G*a, half of it).
+
+    Example:
+        >>> c = HertzMindlin()
+        >>> round(c.tangential_prefactor / c.normal_prefactor, 4)
+        2.5714
+        >>> m = HertzMindlin(tangential_stiffness="mindlin")
+        >>> round(m.tangential_prefactor / m.normal_prefactor, 4)
+        1.2857
     """
 
     young_modulus: float = 8e10
@@ -47,6 +66,7 @@ class HertzMindlin:
     damping: float = 0.8
     damping_mode: str = "natural"
     density: float = 2640.0
+    tangential_stiffness: str = "paper"
 
     def __post_init__(self) -> None:
         require("grains.young_modulus", self.young_modulus, self.young_modulus > 0, "> 0 [Pa]")
@@ -60,6 +80,9 @@ class HertzMindlin:
         require("grains.damping", self.damping, self.damping >= 0, ">= 0")
         require("grains.density", self.density, self.density > 0, "> 0 [kg/m³]")
         require_choice("grains.damping_mode", self.damping_mode, tuple(DAMPING_MODES))
+        require_choice(
+            "grains.tangential_stiffness", self.tangential_stiffness, TANGENTIAL_STIFFNESS
+        )
 
     @property
     def normal_prefactor(self) -> float:
@@ -69,9 +92,10 @@ class HertzMindlin:
 
     @property
     def tangential_prefactor(self) -> float:
-        """K_s with k̃_s = K_s (R_ij ξ)^½ [Pa] (Eq. 7)."""
+        """K_s with k̃_s = K_s (R_ij ξ)^½ [Pa] (Eq. 7; Mindlin's reading: half of it)."""
         nu = self.poisson_ratio
-        return 2.0 * math.sqrt(2.0) * self.young_modulus / ((2.0 - nu) * (1.0 + nu))
+        printed = 2.0 * math.sqrt(2.0) * self.young_modulus / ((2.0 - nu) * (1.0 + nu))
+        return printed if self.tangential_stiffness == "paper" else 0.5 * printed
 
     @property
     def damping_code(self) -> int:
