@@ -27,8 +27,10 @@ Row ``k`` of the ``snapshot_time`` variables belongs to group ``/snapshots/<k:06
 Files of the earlier layout (``format = "poregrain-output-1"``: groups ``/timeseries`` and
 ``/snapshots`` holding every field) are still read by the readers here.
 
-The file is flushed after every write, so a run that is killed leaves a readable file
-holding every row written so far. See ``docs/output.md``.
+Time-series rows are written in blocks of ``buffer_rows`` (and before every snapshot,
+checkpoint state, finalize and close), and the file is flushed after each block and
+snapshot, so a run that is killed leaves a readable file holding every row up to the last
+block or snapshot. See ``docs/output.md``.
 
 Example:
     >>> import tempfile, pathlib
@@ -571,6 +573,8 @@ class HDF5Writer:
         self._last_row_iteration = int(iteration)
         if len(self._pending) >= self.buffer_rows:
             self._flush_rows()
+            if self._file is not None:
+                self._file.flush()  # a killed run keeps every block written
 
     def _flush_rows(self) -> None:
         """Write the queued rows (no-op without any or without an open file)."""
