@@ -313,3 +313,13 @@ def test_sigint_exits_130(monkeypatch, capsys):
     monkeypatch.setattr(poregrain.runner, "run_case", interrupted)
     assert main(["run", *TINY, "--out", "unused"]) == 130
     assert "interrupted (SIGINT)" in capsys.readouterr().err
+
+
+def test_resume_with_another_progress_setting(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, err = _run(capsys, *TINY, "--set", "run.checkpoint_interval=1e-6", "--out", str(out))
+    assert code == 0, err  # written with --no-progress
+    (out / "summary.json").unlink()  # as if interrupted after its last checkpoint
+    code, err = _run(capsys, "--resume", str(out), "--no-figures")  # run.progress = true
+    assert code == 0, err
+    assert json.loads((out / "summary.json").read_text())["stop_reason"] == "stop_time"

@@ -30,6 +30,7 @@ Safety (what ``poregrain run`` does, and a Python user can do the same):
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import math
 import os
@@ -522,8 +523,18 @@ def run_case(
         )
     )
     show = run["progress"] if progress is None else progress
-    if show:
-        sim.add(ProgressBar(total_time=run["duration"]))
+    saved_ops = checkpoint_meta.get("operations")
+    if saved_ops is None or any(str(t).endswith(".ProgressBar") for t in saved_ops):
+        # always one ProgressBar operation (silent when progress is off), so that legs with
+        # and without a bar (a terminal, then a batch job) resume from each other's checkpoints
+        bar = ProgressBar(total_time=run["duration"])
+        if not show:
+            bar = ProgressBar(
+                total_time=run["duration"], file=io.StringIO(), final_line=False, status_every=None
+            )
+        sim.add(bar)
+    elif show:
+        say("no progress bar: the checkpoint was written by a run without one")
     t0 = time.perf_counter()
     try:
         sim.run(pickup=pickup)
@@ -595,7 +606,8 @@ def _resume_point(
         return False, {}
     loaded = load_latest(directory)
     meta = loaded.payload.get("metadata")
-    meta = meta if isinstance(meta, dict) else {}
+    meta = dict(meta) if isinstance(meta, dict) else {}
+    meta["operations"] = [op.get("type") for op in loaded.payload["operations"]]
     if "config_fingerprint" not in meta:
         say(
             f"warning: {loaded.path.name} carries no configuration fingerprint (written by an "
