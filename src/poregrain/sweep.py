@@ -22,8 +22,8 @@ skipped, interrupted ones resume from their newest checkpoint), and writes ``DIR
 Dataset on the dimensions named by the varied keys (coordinates: their values) and
 ``realisation`` (with a ``seed`` coordinate), holding per run: ``friction_mean`` and
 ``friction_std`` (steady μ_a, the run's ``summary.json`` headline), ``pressure_mean``
-(steady P̄ [Pa]), ``porosity_mean`` (steady Φ̄), ``events`` (liquefaction events, μ_a ≤ 0,
-:func:`poregrain.analysis.run_analysis.liquefaction_events`), ``wall_time`` (simulation wall
+(steady P̄ [Pa]), ``porosity_mean`` (steady Φ̄), ``events`` (sustained liquefaction
+events, :func:`poregrain.analysis.drained.sustained_events`), ``wall_time`` (simulation wall
 time over all legs [s]), ``steps``, ``stop_reason``, ``error`` and ``run`` (the folder name).
 A run that failed holds NaN (and its error); the sweep still writes the table.
 
@@ -366,11 +366,13 @@ def _sweep_text(sweep: Sweep) -> str:
 
 
 def _events(root: Path, config: Any) -> float:
-    from poregrain.analysis.run_analysis import liquefaction_events, run_parameters
+    """Sustained liquefaction events (:func:`poregrain.analysis.drained.sustained_events`)."""
+    from poregrain.analysis.drained import sustained_events
+    from poregrain.analysis.run_analysis import run_parameters
     from poregrain.write.hdf5 import read_timeseries
 
     ts = read_timeseries(root / "output.h5")
-    return float(liquefaction_events(ts, run_parameters(config.to_dict(), ts))["count"])
+    return float(sustained_events(ts, run_parameters(config.to_dict(), ts))["count"])
 
 
 def _record(root: Path, config: Any) -> dict[str, Any]:
@@ -427,7 +429,10 @@ _VARIABLES: dict[str, tuple[str, str]] = {
     "friction_std": ("1", "apparent friction mu_a, standard deviation over the steady part"),
     "pressure_mean": ("Pa", "mean excess pore pressure P, mean over the steady part"),
     "porosity_mean": ("1", "porosity Phi, mean over the steady part"),
-    "events": ("1", "number of liquefaction events (mu_a <= 0)"),
+    "events": (
+        "1",
+        "number of sustained liquefaction events (mu_a <= 0 for >= 1e-4 s, load on the fluid)",
+    ),
     "wall_time": ("s", "wall time of the simulation, all legs"),
     "steps": ("1", "time steps done"),
     "stop_reason": ("", "why the run stopped (stop_time = finished)"),
