@@ -434,8 +434,8 @@ def transfer_function(
     """Welch estimate of P̄ ← −dΦ̄/dt against :func:`drained_response` (k = k0, Φ = Φ̄).
 
     The forcing is the two-interval centred difference of Φ̄ (the finest rate the output
-    resolves); both series are taken over the shear (t > t0) with a constant output
-    interval. ``segments`` sets the segment length (about 2·N/(segments+1) samples, 50 %
+    resolves); both series are taken over the shear (t > t0), resampled linearly onto the
+    median output interval (rows fall on whole time steps, so their spacing jitters). ``segments`` sets the segment length (about 2·N/(segments+1) samples, 50 %
     overlap); the cross- and auto-spectra are then summed into ``bins`` log-spaced
     frequency bins (each bin's H = ΣS_xy/ΣS_xx, so the JSON stays small).
 
@@ -454,12 +454,12 @@ def transfer_function(
     if t.size < 64:
         return out
     step = _output_step(t)
-    # rows on a constant interval (a forced last row may break it)
-    regular = np.concatenate([[True], np.abs(np.diff(t) - step) <= 1e-6 * step])
-    cut = int(np.argmin(regular)) if not regular.all() else t.size
-    t = t[:cut]
-    phi = np.asarray(ts["porosity"], dtype=float)[live][:cut]
-    p = np.asarray(ts["pressure_mean"], dtype=float)[live][:cut]
+    # rows land on whole time steps, so their spacing jitters by a step: resample both
+    # series linearly onto the median interval
+    grid = t[0] + step * np.arange(int(np.floor((t[-1] - t[0]) / step * (1 + 1e-9))) + 1)
+    phi = np.interp(grid, t, np.asarray(ts["porosity"], dtype=float)[live])
+    p = np.interp(grid, t, np.asarray(ts["pressure_mean"], dtype=float)[live])
+    t = grid
     forcing = -np.gradient(phi, t)
     segment = max(16, int(2 * t.size / (segments + 1)))
     est = _log_bins(welch_transfer(forcing, p, 1.0 / step, segment), bins)
