@@ -268,3 +268,20 @@ def test_realisations_run_with_their_own_seeds(tmp_path: Path) -> None:
     assert {r["action"] for r in again["runs"].values()} == {"skip"}
     with pytest.raises(ConfigError, match="realisations"):
         campaign.run_campaign("table1", out, presets=["D1"], realisations=0, log=_quiet)
+
+
+def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None:
+    out = tmp_path / "pair"
+    result = campaign.run_campaign(
+        "table1",
+        out,
+        workers=2,
+        duration=0.001,
+        presets=["D3", "D9"],
+        overrides=TINY,
+        log=_quiet,
+    )
+    assert (out / "figures" / "campaign_fig8.png").exists()
+    report = Path(result["report"]).read_text()
+    assert "campaign_fig8.png" in report
+    assert "D9/figures/analysis_window_scan.png" in report

@@ -521,9 +521,19 @@ def write_report(
         )
     images: list[tuple[str, Path, str | None]] = [(f.stem, f, None) for f in figures]
     for p, r in records.items():
-        ts_fig = Path(r["directory"]) / "figures" / "timeseries.png"
-        if ts_fig.exists():
-            images.append((f"{p} time series", ts_fig, p))
+        fig_dir = Path(r["directory"]) / "figures"
+        first = p == p.split("/")[0] or p.endswith("/r1")  # one realisation's figures
+        for name, title in (
+            ("timeseries.png", "time series"),
+            ("analysis_window_scan.png", "window scan"),
+            ("analysis_transfer.png", "transfer function P̄ ← −dΦ̄/dt"),
+            ("analysis_profiles.png", "profiles vs Eq. 36 (Fig. 19)"),
+            ("analysis_snapshots.png", "before / during / after an event (Figs. 12, 14, 17)"),
+        ):
+            path = fig_dir / name
+            if path.exists() and (first or name == "timeseries.png"):
+                heading = p if name == "timeseries.png" else None
+                images.append((f"{p} {title}", path, heading))
     path = root / "report.md"
     _write_text(path, lines + _image_lines(images, root))
     if doc is not None:
@@ -629,6 +639,9 @@ def _campaign_figures(
             )
             ax.legend(fontsize=7)
         paths.append(save(fig, fig_dir / "campaign_undrained.png", dpi=110))
+    pair = [next((p for p in records if p.split("/")[0] == name), None) for name in ("D3", "D9")]
+    if all(p is not None and (root / p / "output.h5").exists() for p in pair):
+        paths.append(_fig8(root, pair, analyses))
     series = [p for p in records if (root / p / "output.h5").exists()]
     if series:
         fig = new_figure(7.0, 1.3 * len(series) + 0.6)
@@ -657,6 +670,36 @@ def _campaign_figures(
         axes[-1].set_xlabel("t [s]")
         paths.append(save(fig, fig_dir / "campaign_timeseries.png", dpi=100))
     return paths
+
+
+def _fig8(root: Path, pair: Sequence[str], analyses: Mapping[str, Any]) -> Path:
+    """Fig. 8 analogue: Φ̄, dΦ̄/dt (the analysis' window), P̄ and μ_a of D3 and D9."""
+    import numpy as np
+
+    from poregrain.analysis.run_analysis import porosity_rate
+    from poregrain.plot._common import new_figure, save
+    from poregrain.write.hdf5 import read_timeseries
+
+    fig = new_figure(9.0, 7.0)
+    axes = fig.subplots(4, 2, sharex="col", squeeze=False)
+    for col, run in enumerate(pair):
+        ts = read_timeseries(root / run)
+        params = (analyses.get(run) or {}).get("parameters") or {}
+        t = np.asarray(ts["time"], dtype=float)
+        rate, used = porosity_rate(ts, "window", params=params)
+        rows = (
+            (np.asarray(ts["porosity"], dtype=float), r"$\bar\Phi$"),
+            (rate, r"$d\bar\Phi/dt$ [1/s]"),
+            (np.asarray(ts["pressure_mean"], dtype=float) * 1e-6, r"$\bar P$ [MPa]"),
+            (np.asarray(ts["friction"], dtype=float), r"$\mu_a$"),
+        )
+        for ax, (y, label) in zip(axes[:, col], rows, strict=True):
+            ax.plot(t[1:], y[1:], lw=0.6)
+            ax.set_ylabel(label, fontsize=8)
+            ax.tick_params(labelsize=7)
+        axes[0, col].set_title(f"{run} (rate: {used})", fontsize=8)
+        axes[-1, col].set_xlabel("t [s]")
+    return save(fig, root / "figures" / "campaign_fig8.png", dpi=100)
 
 
 # ----------------------------------------------------------------------------- CLI
