@@ -93,3 +93,17 @@ def test_random_overrides_never_traceback(tmp_path_factory, capsys, pairs):
         assert "error:" in captured.err
     if code == 3:
         assert "numerically unstable" in captured.err
+
+
+def test_denormal_time_step_is_bad_input(tmp_path, capsys) -> None:
+    # found by the fuzz test: dt_safety = 2.2e-313 overflowed the sub-step rule
+    code = main(
+        [
+            "run", "--preset", "demo", "--set", "layer.rows=2", "--set", "layer.columns=4",
+            "--set", "run.dt_safety=2.2250738585e-313", "--out", str(tmp_path / "run"),
+            "--no-progress", "--no-figures",
+        ]
+    )  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert "run.dt_safety" in err and "steps" in err

@@ -49,6 +49,10 @@ from .grains.preparation import prepare_layer
 from .model import Model, time_step
 from .walls.shear_walls import ShearWalls
 
+#: A run of more time steps than this is refused as bad input (a denormal dt_safety, say):
+#: 1e12 steps are years of computing at today's speeds.
+MAX_STEPS = 1e12
+
 RUN_FILES = ("config.toml", "output.h5", "summary.json")
 
 #: Configuration keys left out of the fingerprint: they may change between the legs of one
@@ -407,6 +411,17 @@ def build_model(
     run = config["run"]
     step = time_step(contact, state, box, w["normal_stress"], run["dt_safety"])
     dt = run["dt"] or step["dt"]
+    n_steps = run["duration"] / dt if dt > 0 else math.inf
+    if not (math.isfinite(n_steps) and n_steps <= MAX_STEPS):
+        key = "run.dt" if run["dt"] else "run.dt_safety"
+        value = run["dt"] or run["dt_safety"]
+        raise ConfigError(
+            f"{key} = {value!r} gives a time step of {dt:.3g} s: run.duration = "
+            f"{run['duration']:g} s would take {n_steps:.3g} steps (at most {MAX_STEPS:.0e}); "
+            "use a larger time step (dt_safety 0.05–0.1 is usual) or a shorter run",
+            key,
+            value,
+        )
     info = {"preparation": report, "time_step": step, "dt": dt}
     say(
         f"layer ready: {state.n_free} grains, porosity {report['porosity']:.4f}, "

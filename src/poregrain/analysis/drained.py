@@ -435,8 +435,9 @@ def transfer_function(
 
     The forcing is the two-interval centred difference of Φ̄ (the finest rate the output
     resolves); both series are taken over the shear (t > t0), resampled linearly onto the
-    median output interval (rows fall on whole time steps, so their spacing jitters). ``segments`` sets the segment length (about 2·N/(segments+1) samples, 50 %
-    overlap); the cross- and auto-spectra are then summed into ``bins`` log-spaced
+    median output interval (rows fall on whole time steps, so their spacing jitters).
+    ``segments`` sets the segment length (about 2·N/(segments+1) samples, 50 % overlap);
+    the cross- and auto-spectra are then summed into ``bins`` log-spaced
     frequency bins (each bin's H = ΣS_xy/ΣS_xx, so the JSON stays small).
 
     Returns ``frequency`` [Hz], ``gain`` / ``phase`` / ``coherence`` (estimate),

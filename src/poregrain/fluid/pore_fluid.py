@@ -65,8 +65,10 @@ def auto_substeps(compressibility: float, grain_density: float, porosity: float,
     5
     """
     w = fluid_frequency(compressibility, grain_density, porosity, spacing)
-    k = int(AUTO_SUBSTEPS_PHASE / (w * dt))
-    return max(1, min(AUTO_SUBSTEPS_MAX, k))
+    phase = w * dt
+    if not phase * AUTO_SUBSTEPS_MAX > AUTO_SUBSTEPS_PHASE:  # tiny (or zero) steps
+        return AUTO_SUBSTEPS_MAX
+    return max(1, min(AUTO_SUBSTEPS_MAX, int(AUTO_SUBSTEPS_PHASE / phase)))
 
 
 def _positive(name: str, value, unit: str) -> float:
