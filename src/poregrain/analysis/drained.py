@@ -40,6 +40,8 @@ from typing import Any
 
 import numpy as np
 
+from poregrain.analysis.series import moving_average, runs_of
+
 __all__ = [
     "EVENT_CRITERION",
     "WINDOW_FACTOR",
@@ -514,18 +516,6 @@ def transfer_function(
 
 
 # ----------------------------------------------------------------------------- events
-def _smooth(values: np.ndarray, samples: int) -> np.ndarray:
-    values = np.asarray(values, dtype=float)
-    if samples <= 1:
-        return values.copy()
-    good = np.isfinite(values)
-    kernel = np.ones(samples)
-    total = np.convolve(np.where(good, values, 0.0), kernel, mode="same")
-    count = np.convolve(good.astype(float), kernel, mode="same")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, total / count, math.nan)
-
-
 def sustained_events(
     ts: Mapping[str, np.ndarray],
     params: Mapping[str, Any],
@@ -559,19 +549,12 @@ def sustained_events(
     samples = int(round(crit["smooth"] / step)) if math.isfinite(step) and step > 0 else 1
     samples = max(1, samples) | 1  # odd, centred
     live = _live(ts) & np.isfinite(mu)
-    mu_s = _smooth(np.where(live, mu, math.nan), samples)
-    share_s = _smooth(np.where(live, share, math.nan), samples)
+    mu_s = moving_average(np.where(live, mu, math.nan), samples)
+    share_s = moving_average(np.where(live, share, math.nan), samples)
     low = live & (mu_s <= crit["friction"])
     events: list[dict[str, Any]] = []
     candidates = short = weak = 0
-    i, n = 0, time.size
-    while i < n:
-        if not low[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and low[j + 1]:
-            j += 1
+    for i, j in runs_of(low):
         candidates += 1
         rows = j - i + 1
         duration = rows * step
@@ -596,7 +579,6 @@ def sustained_events(
                     "contact_share_min": float(np.nanmin(share_s[sl])),
                 }
             )
-        i = j + 1
     total = float(sum(e["duration"] for e in events))
     span = float(time[-1] - time[0]) if time.size > 1 else math.nan
     return {

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from poregrain.analysis.dimensionless import TABLE1_POROSITY, carman_kozeny, deborah
+from poregrain.analysis.series import moving_average, runs_of
 
 __all__ = [
     "analyze_run",
@@ -138,19 +139,6 @@ def linear_fit(
     return out
 
 
-def _moving_average(values: np.ndarray, window: int) -> np.ndarray:
-    """Centred moving average over ``window`` samples, the window shrinking at the ends."""
-    values = np.asarray(values, dtype=float)
-    if window <= 1 or values.size < 3:
-        return values.copy()
-    good = np.isfinite(values)
-    kernel = np.ones(int(window))
-    total = np.convolve(np.where(good, values, 0.0), kernel, mode="same")
-    count = np.convolve(good.astype(float), kernel, mode="same")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return total / count
-
-
 def porosity_rate(
     ts: Mapping[str, np.ndarray],
     source: str = "auto",
@@ -200,8 +188,8 @@ def porosity_rate(
     step = span / (time.size - 1)
     width = 0.02 * span if window is None else window
     samples = max(3, int(round(width / step))) if step > 0 else 1
-    rate = np.gradient(_moving_average(phi, samples), time)
-    return _moving_average(rate, samples), "derivative"
+    rate = np.gradient(moving_average(phi, samples), time)
+    return moving_average(rate, samples), "derivative"
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -588,14 +576,8 @@ def liquefaction_events(
     low = live & (mu <= threshold)
     step = float(np.median(np.diff(time))) if time.size > 1 else 0.0
     events: list[dict[str, Any]] = []
-    i, n = 0, time.size
-    while i < n:
-        if not low[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and low[j + 1]:
-            j += 1
+    n = time.size
+    for i, j in runs_of(low):
         end = float(time[j + 1]) if j + 1 < n else float(time[j]) + step
         sl = slice(i, j + 1)
         pm = p[sl]
@@ -615,7 +597,6 @@ def liquefaction_events(
                 ),
             }
         )
-        i = j + 1
     total = float(sum(e["duration"] for e in events))
     span = float(time[-1] - time[0]) if time.size > 1 else math.nan
     return {

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from poregrain.analysis.series import moving_average  # noqa: F401  (re-exported)
+
 #: Relative contact-stress colours (Goren et al. 2011, Fig. 12): min light blue → max red.
 STRESS_COLOURS = ("#a6d8f0", "#ffffb2", "#fd8d3c", "#d7191c")
 WALL_COLOUR = "#8c8c8c"
@@ -60,21 +62,6 @@ def rgb_array(fig: Any) -> np.ndarray:
     """Render a figure to an (H, W, 3) uint8 array."""
     fig.canvas.draw()
     return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-
-
-def moving_average(values: np.ndarray, window: int) -> np.ndarray:
-    """Centred moving average over ``window`` samples, shrinking the window at the ends
-    (so the result has the input's length and no edge bias toward zero)."""
-    values = np.asarray(values, dtype=float)
-    window = int(max(1, window))
-    if window == 1 or values.size < 3:
-        return values.copy()
-    good = np.isfinite(values)
-    kernel = np.ones(window)
-    total = np.convolve(np.where(good, values, 0.0), kernel, mode="same")
-    count = np.convolve(good.astype(float), kernel, mode="same")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return total / count
 
 
 def smoothed_derivative(time: np.ndarray, values: np.ndarray, window: float | None = None):
