@@ -236,3 +236,16 @@ def test_analyze_run_reports_window_scan_and_transfer(tmp_path) -> None:
     assert len(result["window_scan"]["window"]) >= 10
     names = {p.rsplit("/", 1)[-1] for p in result["figures"]}
     assert {"analysis_window_scan.png", "analysis_transfer.png"} <= names
+
+
+def test_sustained_events_see_the_load_on_the_fluid_inside_a_drained_layer() -> None:
+    # a drained wall has P = 0: its contacts carry σ_n, the interior's effective stress is low
+    ts = _events_series()
+    ts["normal_stress"] = np.full(ts["time"].size, 2.4e6)
+    ts["pressure_mean"] = np.where(ts["friction"] <= 0, 0.8 * 2.4e6, 0.0)
+    ts["pressure_mean"][300] = 0.0
+    version2 = dr.sustained_events(ts, _params())
+    assert version2["count"] == 2 and version2["criterion"]["version"] == 2
+    assert version2["events"][0]["contact_share_mean"] == pytest.approx(0.2, abs=0.05)
+    version1 = dr.sustained_events(ts, _params(), {**dr.EVENT_CRITERION, "version": 1})
+    assert version1["count"] == 0  # the wall alone never shows it

@@ -60,17 +60,22 @@ __all__ = [
 #: low pass with time constant τ1: 2·1.3916).
 WINDOW_FACTOR = 2.7832
 
-#: The liquefaction-event criterion, fixed before it was applied to any Table 1 run
-#: (docs/physics.md, "Liquefaction as a state"): μ_a and the contacts' share of σ_n are
+#: The liquefaction-event criterion, its thresholds fixed before it was applied to any Table
+#: 1 run (docs/physics.md, "Liquefaction as a state"): μ_a and the contacts' share of σ_n are
 #: averaged over ``smooth`` [s] (centred), an event is a maximal interval of smoothed
 #: μ_a ≤ ``friction`` lasting at least ``duration`` [s] and ``min_rows`` output rows, during
-#: which the contacts carry on average at most ``contact_share`` of σ_n.
+#: which the contacts carry on average at most ``contact_share`` of σ_n. Version 2: the
+#: contacts' share is the smaller of the top wall's contact stress over σ_n and the layer's
+#: mean effective stress (σ_n − P̄)/σ_n — at a drained wall P = 0, so the wall contacts
+#: carry σ_n whatever happens inside (version 1 used the wall alone and could never fire
+#: in a drained layer; found on the D12 convergence runs, before any claim was judged).
 EVENT_CRITERION: dict[str, float] = {
     "friction": 0.0,
     "duration": 1e-4,
     "min_rows": 3,
     "contact_share": 0.5,
     "smooth": 5e-5,
+    "version": 2,
 }
 
 #: Windows of the scan [s].
@@ -523,8 +528,9 @@ def sustained_events(
 ) -> dict[str, Any]:
     """Liquefaction events by :data:`EVENT_CRITERION` (or ``criterion``).
 
-    μ_a and the contact share (contact normal stress on the top wall / σ_n) are smoothed by
-    a centred running mean over ``smooth`` seconds; candidate intervals are the maximal runs
+    μ_a and the contacts' share of σ_n — min(contact normal stress on the top wall / σ_n,
+    (σ_n − P̄)/σ_n), the second absent without a fluid — are smoothed by a centred running
+    mean over ``smooth`` seconds; candidate intervals are the maximal runs
     of rows with smoothed μ_a ≤ ``friction``; an event is a candidate lasting ≥
     ``duration`` seconds (rows × output interval) and ≥ ``min_rows`` rows whose mean
     smoothed contact share is ≤ ``contact_share``. Candidates that fail are counted by
@@ -545,6 +551,9 @@ def sustained_events(
     p = np.asarray(ts.get("pressure_mean", nan), dtype=float)
     sigma = float(params.get("sigma_n", math.nan))
     share = contact / sigma if math.isfinite(sigma) and sigma > 0 else nan
+    if crit.get("version", 2) >= 2:  # the interior: the mean effective stress
+        effective = 1.0 - p / sigma if math.isfinite(sigma) and sigma > 0 else nan
+        share = np.fmin(share, effective)
     step = _output_step(time)
     samples = int(round(crit["smooth"] / step)) if math.isfinite(step) and step > 0 else 1
     samples = max(1, samples) | 1  # odd, centred
