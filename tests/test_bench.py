@@ -17,8 +17,9 @@ def test_bench_reports_the_documented_keys():
         "coupled_over_dry",
         "coupled_over_dry_parallel",
         "coupled_substeps",
-        "coupled_every_step_grain_steps_per_s",
-        "coupled_every_step_over_dry",
+        "coupled_auto_grain_steps_per_s",
+        "coupled_auto_over_dry",
+        "coupled_auto_substeps",
         "grains",
         "dt",
         "phases",
@@ -31,6 +32,7 @@ def test_bench_reports_the_documented_keys():
     assert all(v >= 0.0 for v in r["phase_us"].values())
     assert r["coupled_over_dry"] > 0 and r["dt"] > 0
     text = format_bench(r)
-    assert "coupled (serial)" in text and "parallel" in text and "every step" in text
-    assert 1 <= r["coupled_substeps"] <= 8
+    assert "coupled (serial)" in text and "parallel" in text and "sub-stepped" in text
+    assert r["coupled_substeps"] == 1  # the default: every step
+    assert 1 <= r["coupled_auto_substeps"] <= 8
     assert json.loads(main_json(r))["grains"] == r["grains"]

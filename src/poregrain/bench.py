@@ -6,12 +6,14 @@ is that of steady shear, then timed:
 
 * ``grain_steps_per_s``: serial kernels (one core), fused ``Model.advance``;
 * ``grain_steps_per_s_parallel``: the multi-threaded kernels on all cores;
-* ``coupled_grain_steps_per_s`` (``_parallel``): the same with the pore fluid (default
-  `PoreFluid`: drained, k_c = 4.6e-11 m², Eq. 15 forcing, automatic sub-steps:
-  ``coupled_substeps`` grain steps per solve), serial and on all cores, and
-  ``coupled_over_dry`` (``_parallel``): the ratio of the coupled to the dry step cost in the
-  same mode; ``coupled_every_step_grain_steps_per_s`` and ``coupled_every_step_over_dry``:
-  serial, the fluid solved every grain step (``substeps = 1``, the paper's scheme);
+* ``coupled_grain_steps_per_s`` (``_parallel``): the same with the pore fluid of the
+  default `PoreFluid` (drained, k_c = 4.6e-11 m², Eq. 15 forcing, solved every grain step:
+  ``coupled_substeps`` = 1, the default the convergence study supports, docs/physics.md),
+  serial and on all cores, and ``coupled_over_dry`` (``_parallel``): the ratio of the
+  coupled to the dry step cost in the same mode; ``coupled_auto_grain_steps_per_s``,
+  ``coupled_auto_over_dry`` and ``coupled_auto_substeps``: serial, the automatic
+  sub-stepped scheme (``substeps = 0``), an option whose differences from every-step
+  solves are measured in docs/physics.md (not a converged default);
 * ``phases``: shares of the serial step spent in neighbours (list rebuilds, amortised),
   forces (contacts), integration, walls (wall sums and top-wall motion), fluid (coupled
   case: the coupled minus the dry step) and output (one time-series row per default output
@@ -188,9 +190,8 @@ def run_bench(
         wet = wet_model(PoreFluid())
         t_wet = _best(lambda: wet.advance(steps, dt), repeats)
         substeps = wet.fluid.substeps
-        every = wet_model(PoreFluid(substeps=1))
-        assert every.fluid.substeps == 1
-        t_every = _best(lambda: every.advance(steps, dt), repeats)
+        auto = wet_model(PoreFluid(substeps=0))
+        t_auto = _best(lambda: auto.advance(steps, dt), repeats)
     par = reference_model(parallel=True, rows=rows)
     t_par = timed(par)
     result = {
@@ -213,8 +214,9 @@ def run_bench(
         result["coupled_grain_steps_per_s"] = n * steps / t_wet
         result["coupled_over_dry"] = t_wet / serial
         result["coupled_substeps"] = int(substeps)
-        result["coupled_every_step_grain_steps_per_s"] = n * steps / t_every
-        result["coupled_every_step_over_dry"] = t_every / serial
+        result["coupled_auto_grain_steps_per_s"] = n * steps / t_auto
+        result["coupled_auto_over_dry"] = t_auto / serial
+        result["coupled_auto_substeps"] = int(auto.fluid.substeps)
         phases["fluid"] = max(t_wet - serial, 0.0) / steps
         wet_par = wet_model(PoreFluid(), parallel=True)
         t_wet_par = _best(lambda: wet_par.advance(steps, dt), repeats)
@@ -246,12 +248,12 @@ def format_bench(r: dict) -> str:
         lines.append(
             f"  coupled (serial)     {r['coupled_grain_steps_per_s']:.3e} grain-steps/s "
             f"(coupled/dry step cost x{r['coupled_over_dry']:.2f}; fluid solved every "
-            f"{r['coupled_substeps']} steps, automatic)"
+            f"{r['coupled_substeps']} step(s), the default)"
         )
         lines.append(
-            f"  coupled, every step  {r['coupled_every_step_grain_steps_per_s']:.3e} "
-            f"grain-steps/s (coupled/dry step cost x{r['coupled_every_step_over_dry']:.2f}; "
-            "substeps = 1, the paper's scheme)"
+            f"  coupled, sub-stepped {r['coupled_auto_grain_steps_per_s']:.3e} "
+            f"grain-steps/s (coupled/dry step cost x{r['coupled_auto_over_dry']:.2f}; "
+            f"substeps = 0: every {r['coupled_auto_substeps']} steps, an option)"
         )
     if "coupled_grain_steps_per_s_parallel" in r:
         lines.append(

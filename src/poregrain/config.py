@@ -390,9 +390,11 @@ _SECTIONS: tuple[_SectionSchema, ...] = (
             Field(
                 "substeps",
                 int,
-                0,
-                "solve the fluid every k grain steps (forces extrapolated between solves; "
-                "1 = every step, the paper's scheme; see docs/physics.md)",
+                1,
+                "solve the fluid every k grain steps (1 = every step, the paper's scheme and "
+                "the default the convergence study supports; k > 1 extrapolates the forces "
+                "between solves and shifted mean mu_a by +0.014 +- 0.005 at k = 5 on D12: "
+                "docs/physics.md)",
                 minimum=0,
                 note="0 = automatic from the fluid's stiffness and dt, at most 8",
             ),

@@ -430,11 +430,17 @@ def build_model(
     )
     if model.fluid is not None:
         k = model.fluid.use_time_step(model, dt)
-        how = "automatic" if model.fluid.params.substeps == 0 else "set"
+        chosen = model.fluid.params.substeps
+        how = (
+            "automatic, fluid.substeps = 0"
+            if chosen == 0
+            else "the paper's per-step coupling, the default"
+            if chosen == 1
+            else f"fluid.substeps = {chosen}"
+        )
         say(
             f"pore fluid: {model.fluid.field.ny}x{model.fluid.field.nx} grid, solved every "
-            f"{k} grain step{'s' if k > 1 else ''} ({how}; fluid.substeps = 1 is the paper's "
-            "per-step coupling)"
+            f"{k} grain step{'s' if k > 1 else ''} ({how})"
         )
     return model, info
 

@@ -188,6 +188,9 @@ def main(argv: list[str] | None = None) -> int:
         lines += markdown(study)
     text = "\n".join(lines)
     print(text)
+    for target in (args.json, args.markdown):
+        if target:
+            Path(target).parent.mkdir(parents=True, exist_ok=True)
     if args.json:
         Path(args.json).write_text(json.dumps(studies, indent=1, default=float))
     if args.markdown:

@@ -42,7 +42,7 @@ def test_auto_substeps_is_the_largest_k_within_the_phase_bound():
 def test_model_resolves_automatic_substeps_and_reports_them(layer36):
     state, box, _ = layer36
     walls = pg.ShearWalls(2.4e6, 0.0)
-    auto = pg.Model(state.copy(), box, pg.HertzMindlin(), walls, fluid=pg.PoreFluid())
+    auto = pg.Model(state.copy(), box, pg.HertzMindlin(), walls, fluid=pg.PoreFluid(substeps=0))
     dt = auto.stable_dt()
     auto.advance(1, dt)
     f = auto.fluid

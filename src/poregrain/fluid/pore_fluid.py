@@ -103,10 +103,12 @@ class PoreFluid:
             measured: a loose undrained layer that dilates yet pressurizes).
         mode: ``"coupled"`` (two-way, default) or ``"prescribed"`` (infinitely stiff
             grains: the fluid responds to the grain motion, no force back; Goren et al. 2010).
-        substeps: solve the fluid every ``substeps`` grain steps [-]; default 0 = automatic
-            (coupled mode: `auto_substeps` from the fluid's stiffness and the time step, at
-            most 8, chosen by the model at its first step; prescribed mode, and a
-            `FluidField` stepped on its own: 1); 1 = every step (the paper's scheme). With k > 1 the
+        substeps: solve the fluid every ``substeps`` grain steps [-]; default 1 = every step
+            (the paper's scheme, the one the convergence study supports: docs/physics.md);
+            0 = automatic (coupled mode: `auto_substeps` from the fluid's stiffness and the
+            time step, at most 8, chosen by the model at its first step; prescribed mode, and
+            a `FluidField` stepped on its own: 1) — measured on D12 at k = 5: μ_a mean
+            +0.014 ± 0.005, Fig. 18 slope −0.021 ± 0.010 against k = 1. With k > 1 the
             forcing uses the whole interval (mean velocity from the displacements) and the
             fluid forces on grains and walls are extrapolated linearly from the last two
             solves (docs/physics.md, "Sub-stepping the fluid").
@@ -130,7 +132,7 @@ class PoreFluid:
     permeability_cap: float | None = None
     forcing: str = "velocity_divergence"
     mode: str = "coupled"
-    substeps: int = 0
+    substeps: int = 1
 
     def __post_init__(self):
         for name, unit in (
