@@ -228,6 +228,7 @@ class CoupledFluid:
         self._split_key = None
         self._split = None
         self._auto_dt = None
+        self.fallbacks = 0  # times the node-phase check lowered the automatic sub-steps
 
     def initialize(self, model) -> None:
         s = model.state
@@ -242,6 +243,15 @@ class CoupledFluid:
         `resolve_substeps` when that is 0 = automatic); kept in the field's parameters."""
         return int(self.field.iparams[fk.IP_SUBSTEPS])
 
+    def _stiffness_inputs(self, model) -> tuple[float, float]:
+        """(mean grain density [kg/m³], smaller grid spacing [m]) of the sub-step rule."""
+        s = model.state
+        nf = s.n_free
+        density = float(np.mean(1.0 / (s.inv_mass[:nf] * s.volume[:nf]))) if nf else 0.0
+        f = self.field
+        spacing = min(f.dx, f.dy(float(model.wall[0]), float(model.wall[1])))
+        return density, spacing
+
     def resolve_substeps(self, model, dt: float) -> int:
         """The grain steps per fluid solve for time step ``dt`` [s]: ``params.substeps`` if
         set (>= 1); if 0 (automatic), :func:`poregrain.fluid.pore_fluid.auto_substeps` from
@@ -252,15 +262,59 @@ class CoupledFluid:
             return p.substeps
         if p.mode != "coupled":
             return 1
-        s = model.state
-        nf = s.n_free
-        density = float(np.mean(1.0 / (s.inv_mass[:nf] * s.volume[:nf]))) if nf else 0.0
-        f = self.field
-        spacing = min(f.dx, f.dy(float(model.wall[0]), float(model.wall[1])))
+        density, spacing = self._stiffness_inputs(model)
         porosity = self.field.diagnostics()["porosity_mean"]
         if not (density > 0.0 and np.isfinite(porosity)):
             return 1
         return auto_substeps(p.compressibility, density, porosity, spacing, dt)
+
+    def node_phase(self, model, dt: float) -> float:
+        """The largest grid-node phase k·ω_f(Φ_node)·Δt of the sub-steps in use: ω_f
+        (:func:`poregrain.fluid.pore_fluid.fluid_frequency`) at the lowest porosity of the
+        interior nodes, where the locally undrained fluid is stiffest (the automatic rule
+        judges the layer's mean porosity, capped at 0.2; a node at Φ = 0.1 is 1.33× stiffer)."""
+        from .fluid.pore_fluid import fluid_frequency
+
+        phi = self.field.porosity
+        inner = phi[1:-1] if phi.shape[0] > 2 else phi
+        phi_min = float(np.min(inner)) if inner.size else float("nan")
+        density, spacing = self._stiffness_inputs(model)
+        if not (density > 0.0 and np.isfinite(phi_min)):
+            return 0.0
+        w = fluid_frequency(self.params.compressibility, density, phi_min, spacing)
+        return self.substeps * w * dt
+
+    def check_phase(self, model, dt: float) -> int:
+        """Automatic sub-steps only: at a solve boundary, if the largest node phase
+        (:meth:`node_phase`) exceeds `AUTO_SUBSTEPS_PHASE`, lower k to the largest value
+        within it (at least 1), warn once, and count it in ``substeps_fallbacks``. Returns
+        the sub-steps in use. Lowering k at a boundary keeps the scheme consistent: the
+        next interval's forcing and force line use the new k (checkpointed with iparams)."""
+        from .fluid.pore_fluid import AUTO_SUBSTEPS_PHASE
+
+        k = self.substeps
+        if self.params.substeps != 0 or self.params.mode != "coupled" or k <= 1:
+            return k
+        if self.field.work[fk.W_COUNTER] != 0.0:
+            return k
+        phase = self.node_phase(model, dt)
+        if phase <= AUTO_SUBSTEPS_PHASE:
+            return k
+        new = max(1, int(AUTO_SUBSTEPS_PHASE / (phase / k)))
+        new = min(new, k - 1)
+        self.field.iparams[fk.IP_SUBSTEPS] = new
+        self.fallbacks += 1
+        if self.fallbacks == 1:
+            import warnings
+
+            warnings.warn(
+                f"fluid sub-steps lowered from {k} to {new} at step {model.steps}: the stiffest "
+                f"grid node (porosity {float(np.min(self.field.porosity[1:-1])):.3f}) has "
+                f"k·ω_f·Δt = {phase:.2f} > {AUTO_SUBSTEPS_PHASE} (docs/physics.md)",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+        return new
 
     def use_time_step(self, model, dt: float) -> int:
         """Choose the sub-steps for time step ``dt`` [s] (automatic: once per ``dt`` value, and
@@ -276,6 +330,7 @@ class CoupledFluid:
 
     def advance(self, model, n_steps: int, dt: float) -> int:
         self.use_time_step(model, dt)
+        self.check_phase(model, dt)
         s = model.state
         p = model.pairs
         f = self.field
@@ -465,6 +520,7 @@ class CoupledFluid:
         out["top"] = {"type": type(self.params.top).__name__, **asdict(self.params.top)}
         out["grid"] = {"nx": self.field.nx, "ny": self.field.ny, "dx": self.field.dx}
         out["substeps_used"] = int(self.field.iparams[fk.IP_SUBSTEPS])
+        out["substeps_fallbacks"] = int(self.fallbacks)
         return out
 
     def get_state(self) -> dict:

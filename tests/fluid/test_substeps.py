@@ -44,13 +44,17 @@ def test_model_resolves_automatic_substeps_and_reports_them(layer36):
     walls = pg.ShearWalls(2.4e6, 0.0)
     auto = pg.Model(state.copy(), box, pg.HertzMindlin(), walls, fluid=pg.PoreFluid(substeps=0))
     dt = auto.stable_dt()
-    auto.advance(1, dt)
+    with pytest.warns(RuntimeWarning, match="lowered from 4 to 3"):  # the node-phase check
+        auto.advance(1, dt)
     f = auto.fluid
     nf = auto.state.n_free
     rho = float(np.mean(1.0 / (auto.state.inv_mass[:nf] * auto.state.volume[:nf])))
     assert rho == pytest.approx(2640.0, rel=1e-3)
     assert f.substeps == int(f.field.iparams[K.IP_SUBSTEPS]) == f.describe()["substeps_used"]
-    assert f.substeps == 4  # 24x36 at 2.4 MPa: k ω_f Δt = 0.598 (k = 5 would be 0.75)
+    # the rule on the mean porosity: 24x36 at 2.4 MPa, k ω_f Δt = 0.598 (k = 5: 0.75) ...
+    assert f.resolve_substeps(auto, dt) == 4
+    # ... but its stiffest interior node (Φ ≈ 0.11) is at 0.73 with k = 4: k = 3 in use
+    assert f.substeps == 3 and f.node_phase(auto, dt) <= AUTO_SUBSTEPS_PHASE
     fixed = pg.Model(state.copy(), box, pg.HertzMindlin(), walls, fluid=pg.PoreFluid(substeps=1))
     fixed.advance(1, dt)
     assert fixed.fluid.substeps == 1
@@ -114,3 +118,38 @@ def test_sub_stepped_kick_response_follows_the_every_step_solve(layer36):
     amplitude = np.abs(p1 - p1[0]).max()
     assert amplitude > 1e3  # [Pa]: a real response
     assert np.abs(p4 - p1).max() < 0.03 * amplitude
+
+
+def test_node_phase_check_lowers_automatic_substeps(layer36):
+    from poregrain.fluid import kernels as fk
+    from poregrain.fluid.pore_fluid import AUTO_SUBSTEPS_PHASE, fluid_frequency
+
+    state, box, _ = layer36
+    walls = pg.ShearWalls(2.4e6, 0.0)
+    model = pg.Model(state.copy(), box, pg.HertzMindlin(), walls, fluid=pg.PoreFluid(substeps=0))
+    dt = model.stable_dt()
+    with pytest.warns(RuntimeWarning, match="sub-steps lowered"):  # warned once, at step 0
+        model.advance(1, dt)
+    f = model.fluid
+    k = f.substeps
+    assert k >= 2 and f.fallbacks == 1
+    model.advance(k - 1 - (model.steps - 1) % k, dt)  # to the next solve boundary
+    assert f.field.work[fk.W_COUNTER] == 0.0
+    # the phase the check computes: k ω_f(Φ_min) Δt over the interior nodes
+    density, spacing = f._stiffness_inputs(model)
+    phi_min = float(f.field.porosity[1:-1].min())
+    expected = k * fluid_frequency(4.5e-10, density, phi_min, spacing) * dt
+    assert f.node_phase(model, dt) == pytest.approx(expected, rel=1e-12)
+    # a dense node (Φ = 0.05) is much stiffer: the check lowers k until the phase is within
+    f.field.porosity[3, 3] = 0.05
+    new = f.check_phase(model, dt)
+    assert 1 <= new < k and f.substeps == new
+    assert f.node_phase(model, dt) <= AUTO_SUBSTEPS_PHASE or new == 1
+    assert f.describe()["substeps_fallbacks"] == 2
+    model.advance(2 * new, dt)  # the run goes on with the new k
+    assert np.isfinite(model.fluid.field.pressure).all()
+    # the default (every step) and fixed k are never changed
+    fixed = pg.Model(state.copy(), box, pg.HertzMindlin(), walls, fluid=pg.PoreFluid(substeps=4))
+    fixed.advance(4, dt)
+    fixed.fluid.field.porosity[3, 3] = 0.05
+    assert fixed.fluid.check_phase(fixed, dt) == 4
