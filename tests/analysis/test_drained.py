@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from poregrain.analysis import drained as dr
+from poregrain.analysis.series import pearson
 
 ETA, BETA, PHI = 1e-3, 4.5e-10, 0.2
 ZETA, K = 0.035, 1.97e-13  # D7: tau1 = 2.27e-4 s
@@ -140,7 +141,7 @@ def test_window_scan_peaks_near_the_default_window() -> None:
 
     def r_at(window: float) -> float:
         rate = dr.windowed_rate(ts["time"], ts["porosity"], window)
-        return dr._pearson(p, rate)
+        return pearson(p, rate)
 
     assert r_at(default) <= 0.95 * np.nanmin(r)
     assert r_at(default / 20) > 0.8 * r_at(default)

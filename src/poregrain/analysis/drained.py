@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from poregrain.analysis.series import moving_average, runs_of
+from poregrain.analysis.series import linear_fit, moving_average, pearson, runs_of
 
 __all__ = [
     "EVENT_CRITERION",
@@ -165,15 +165,6 @@ def windowed_rate(time: np.ndarray, phi: np.ndarray, window: float) -> np.ndarra
 
 
 # ----------------------------------------------------------------------------- statistics
-def _pearson(x: np.ndarray, y: np.ndarray) -> float:
-    m = np.isfinite(x) & np.isfinite(y)
-    if m.sum() < 3:
-        return math.nan
-    dx, dy = x[m] - x[m].mean(), y[m] - y[m].mean()
-    den = math.sqrt(float((dx * dx).sum()) * float((dy * dy).sum()))
-    return float(np.clip((dx * dy).sum() / den, -1, 1)) if den > 0 else math.nan
-
-
 def slope_bracket(x: np.ndarray, y: np.ndarray) -> dict[str, float]:
     """OLS slope of y on x with its standard error, r, and the regression-dilution bracket.
 
@@ -190,32 +181,11 @@ def slope_bracket(x: np.ndarray, y: np.ndarray) -> dict[str, float]:
         >>> out["slope"], out["slope_upper"]
         (2.0, 2.0)
     """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    m = np.isfinite(x) & np.isfinite(y)
-    x, y = x[m], y[m]
-    out = {
-        "slope": math.nan,
-        "slope_stderr": math.nan,
-        "intercept": math.nan,
-        "r": math.nan,
-        "n": int(x.size),
-        "slope_upper": math.nan,
-    }
-    if x.size < 3:
-        return out
-    dx = x - x.mean()
-    sxx = float((dx * dx).sum())
-    if sxx == 0.0:
-        return out
-    slope = float((dx * (y - y.mean())).sum()) / sxx
-    intercept = float(y.mean() - slope * x.mean())
-    resid = y - slope * x - intercept
-    stderr = math.sqrt(float((resid**2).sum()) / (x.size - 2) / sxx) if x.size > 2 else math.nan
-    r = _pearson(x, y)
-    out.update(slope=slope, slope_stderr=stderr, intercept=intercept, r=r)
-    if math.isfinite(r) and r != 0.0:
-        out["slope_upper"] = slope / r**2
+    out = dict(linear_fit(x, y))
+    out["slope_upper"] = math.nan
+    r = out["r"]
+    if math.isfinite(out["slope"]) and math.isfinite(r) and r != 0.0:
+        out["slope_upper"] = out["slope"] / r**2
     return out
 
 
@@ -311,7 +281,7 @@ def window_scan(
         keep = live & np.isfinite(rate)
         fits = slopes(ts, params, rate, keep)
         out["window"].append(float(w))
-        out["r_rate"].append(_pearson(p[keep], rate[keep]))
+        out["r_rate"].append(pearson(p[keep], rate[keep]))
         out["extremum_ratio"].append(fits.get("extremum", {}).get("ratio", math.nan))
         out["extremum_ratio_upper"].append(fits.get("extremum", {}).get("ratio_upper", math.nan))
         out["mean_ratio"].append(fits.get("mean", {}).get("ratio", math.nan))

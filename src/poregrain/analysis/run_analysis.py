@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from poregrain.analysis.dimensionless import TABLE1_POROSITY, carman_kozeny, deborah
-from poregrain.analysis.series import moving_average, runs_of
+from poregrain.analysis.series import _finite, linear_fit, moving_average, pearson, runs_of
 
 __all__ = [
     "analyze_run",
@@ -62,83 +62,8 @@ __all__ = [
 ANALYSIS_FILE = "analysis.json"
 
 
-# ----------------------------------------------------------------------------- statistics
-def _finite(*arrays: np.ndarray) -> np.ndarray:
-    mask = np.ones(np.asarray(arrays[0]).shape, dtype=bool)
-    for a in arrays:
-        mask &= np.isfinite(np.asarray(a, dtype=float))
-    return mask
-
-
-def pearson(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> float:
-    """Pearson correlation coefficient of the finite pairs (NaN if undefined).
-
-    Example:
-        >>> pearson([0, 1, 2, 3], [1, 3, 5, 7])
-        1.0
-    """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    m = _finite(x, y)
-    x, y = x[m], y[m]
-    if x.size < 3:
-        return math.nan
-    dx, dy = x - x.mean(), y - y.mean()
-    den = math.sqrt(float((dx * dx).sum()) * float((dy * dy).sum()))
-    if den == 0.0 or not math.isfinite(den):
-        return math.nan
-    return float(np.clip((dx * dy).sum() / den, -1.0, 1.0))
-
-
-def linear_fit(
-    x: Sequence[float] | np.ndarray,
-    y: Sequence[float] | np.ndarray,
-    through_origin: bool = False,
-) -> dict[str, float]:
-    """Least-squares line y = slope·x + intercept over the finite pairs.
-
-    Returns:
-        ``{"slope", "intercept", "r", "n", "slope_stderr"}`` (intercept 0 when
-        ``through_origin``); NaN where undefined (fewer than 3 points, no spread in x).
-
-    Example:
-        >>> linear_fit([0, 1, 2], [1, 3, 5])["slope"]
-        2.0
-    """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    m = _finite(x, y)
-    x, y = x[m], y[m]
-    n = int(x.size)
-    out = {
-        "slope": math.nan,
-        "intercept": math.nan,
-        "r": math.nan,
-        "n": n,
-        "slope_stderr": math.nan,
-    }
-    if n < 3:
-        return out
-    if through_origin:
-        sxx = float((x * x).sum())
-        if sxx == 0.0:
-            return out
-        slope, intercept = float((x * y).sum()) / sxx, 0.0
-        dof = n - 1
-    else:
-        dx = x - x.mean()
-        sxx = float((dx * dx).sum())
-        if sxx == 0.0:
-            return out
-        slope = float((dx * (y - y.mean())).sum()) / sxx
-        intercept = float(y.mean() - slope * x.mean())
-        dof = n - 2
-    resid = y - (slope * x + intercept)
-    stderr = math.sqrt(float((resid**2).sum()) / dof / sxx) if dof > 0 else math.nan
-    out.update(slope=slope, intercept=intercept, r=pearson(x, y), slope_stderr=stderr)
-    return out
-
-
+# ----------------------------------------------------------------------------- rates
+# (pearson and linear_fit live in poregrain.analysis.series and are re-exported here)
 def porosity_rate(
     ts: Mapping[str, np.ndarray],
     source: str = "auto",
