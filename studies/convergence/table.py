@@ -67,8 +67,9 @@ def _granular_temperature(run: Path, t_from: float, diameter: float) -> float:
 
 def measure(run: Path, t_from: float = 0.02) -> dict[str, float]:
     """The study's measures of one run folder (NaN where undefined)."""
-    from poregrain.analysis.drained import extremum, sustained_events
+    from poregrain.analysis.drained import sustained_events
     from poregrain.analysis.run_analysis import _config, analyze_run, run_parameters
+    from poregrain.analysis.series import pressure_extremum
     from poregrain.write.hdf5 import read_timeseries
 
     ts = read_timeseries(run)
@@ -100,7 +101,7 @@ def measure(run: Path, t_from: float = 0.02) -> dict[str, float]:
     }
     if "pressure_max" in sub:
         out["pmax_q999"] = float(np.nanquantile(sub["pressure_max"], 0.999)) * 1e-6
-        out["p_extremum"] = float(np.nanmax(np.abs(extremum(sub)))) * 1e-6
+        out["p_extremum"] = float(np.nanmax(np.abs(pressure_extremum(sub)))) * 1e-6
         out["pmean_mean"] = float(np.nanmean(sub["pressure_mean"])) * 1e-6
         out["pmean_std"] = float(np.nanstd(sub["pressure_mean"])) * 1e-6
         result = analyze_run(run)

@@ -40,7 +40,14 @@ from typing import Any
 
 import numpy as np
 
-from poregrain.analysis.series import linear_fit, moving_average, pearson, runs_of
+from poregrain.analysis.dimensionless import internal_diffusivity
+from poregrain.analysis.series import (
+    linear_fit,
+    moving_average,
+    pearson,
+    pressure_extremum,
+    runs_of,
+)
 
 __all__ = [
     "EVENT_CRITERION",
@@ -102,8 +109,9 @@ def drainage_time(params: Mapping[str, Any]) -> float:
         return math.nan
     if not all(math.isfinite(v) and v > 0 for v in (zeta, eta, beta, phi, k0)):
         return math.nan
-    diffusivity = k0 / (beta * eta * phi)
-    return 4.0 * zeta**2 / (math.pi**2 * diffusivity)
+    if phi >= 1.0:
+        return math.nan
+    return 4.0 * zeta**2 / (math.pi**2 * internal_diffusivity(k0, beta, eta, phi))
 
 
 def _output_step(time: np.ndarray) -> float:
@@ -195,13 +203,6 @@ def _ratio(value: float, prediction: float) -> float:
     return value / prediction
 
 
-def extremum(ts: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Signed global extremum of P over the grid per row [Pa] (Fig. 18)."""
-    pmax = np.asarray(ts["pressure_max"], dtype=float)
-    pmin = np.asarray(ts["pressure_min"], dtype=float)
-    return np.where(np.abs(pmax) >= np.abs(pmin), pmax, pmin)
-
-
 def slopes(
     ts: Mapping[str, np.ndarray],
     params: Mapping[str, Any],
@@ -227,7 +228,7 @@ def slopes(
     out: dict[str, Any] = {}
     series = []
     if "pressure_max" in ts and "pressure_min" in ts:
-        series.append(("extremum", extremum(ts), base / 2.0))
+        series.append(("extremum", pressure_extremum(ts), base / 2.0))
     if "pressure_mean" in ts:
         series.append(("mean", np.asarray(ts["pressure_mean"], dtype=float), base / 3.0))
     if "pressure_centre" in ts:

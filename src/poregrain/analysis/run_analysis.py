@@ -39,7 +39,14 @@ from typing import Any
 import numpy as np
 
 from poregrain.analysis.dimensionless import TABLE1_POROSITY, carman_kozeny, deborah
-from poregrain.analysis.series import _finite, linear_fit, moving_average, pearson, runs_of
+from poregrain.analysis.series import (
+    _finite,
+    linear_fit,
+    moving_average,
+    pearson,
+    pressure_extremum,
+    runs_of,
+)
 
 __all__ = [
     "analyze_run",
@@ -254,14 +261,6 @@ def correlations(
     if math.isfinite(a) and math.isfinite(b):
         out["dominant"] = "rate" if a > b else "porosity"
     return out
-
-
-def pressure_extremum(ts: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Global extremum of P over the grid per row [Pa]: ``pressure_max`` or ``pressure_min``,
-    whichever is larger in magnitude (signed), as plotted in Fig. 18."""
-    pmax = np.asarray(ts["pressure_max"], dtype=float)
-    pmin = np.asarray(ts["pressure_min"], dtype=float)
-    return np.where(np.abs(pmax) >= np.abs(pmin), pmax, pmin)
 
 
 def _snapshot_extrema(directory: Path) -> tuple[np.ndarray, np.ndarray]:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -117,3 +117,11 @@ def linear_fit(
     stderr = math.sqrt(float((resid**2).sum()) / dof / sxx) if dof > 0 else math.nan
     out.update(slope=slope, intercept=intercept, r=pearson(x, y), slope_stderr=stderr)
     return out
+
+
+def pressure_extremum(ts: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Global extremum of P over the grid per row [Pa]: ``pressure_max`` or ``pressure_min``,
+    whichever is larger in magnitude (signed), as plotted in Fig. 18."""
+    pmax = np.asarray(ts["pressure_max"], dtype=float)
+    pmin = np.asarray(ts["pressure_min"], dtype=float)
+    return np.where(np.abs(pmax) >= np.abs(pmin), pmax, pmin)

@@ -20,6 +20,11 @@ import numpy as np
 from poregrain.plot._common import new_figure
 
 
+def _floats(data: Mapping[str, Any], key: str) -> np.ndarray:
+    """``data[key]`` as a float array, JSON nulls (NaN written by the analysis) as NaN."""
+    return np.asarray([math.nan if v is None else v for v in data.get(key, [])], dtype=float)
+
+
 def plot_window_scan(result: Mapping[str, Any], ax: Any | None = None) -> Any:
     """r and slope ratios against the rate window [s] (log axis). Returns the Figure."""
     from poregrain.analysis.drained import WINDOW_FACTOR
@@ -31,9 +36,10 @@ def plot_window_scan(result: Mapping[str, Any], ax: Any | None = None) -> Any:
     else:
         fig = ax.figure
     w = np.asarray(scan.get("window", []), dtype=float)
-    as_float = lambda key: np.asarray(  # noqa: E731
-        [math.nan if v is None else v for v in scan.get(key, [])], dtype=float
-    )
+
+    def as_float(key: str) -> np.ndarray:
+        return _floats(scan, key)
+
     ax.semilogx(
         w, -as_float("r_rate"), "o-", color="tab:blue", ms=3, label=r"$-r(\bar P, d\Phi/dt)$"
     )
@@ -85,9 +91,10 @@ def plot_transfer(result: Mapping[str, Any]) -> Any:
     fig = new_figure(6.0, 6.0)
     axes = fig.subplots(3, 1, sharex=True)
     f = np.asarray(tf.get("frequency", []), dtype=float)
-    get = lambda key: np.asarray(  # noqa: E731
-        [math.nan if v is None else v for v in tf.get(key, [])], dtype=float
-    )
+
+    def get(key: str) -> np.ndarray:
+        return _floats(tf, key)
+
     axes[0].loglog(f, get("gain"), "o", ms=3, color="tab:blue", label="run (Welch)")
     axes[0].loglog(f, get("theory_gain"), "-", color="k", label="drained layer, exact")
     low = tf.get("low_frequency_gain")
