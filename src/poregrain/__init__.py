@@ -15,31 +15,10 @@ Example (a small dry shear; the names are the ones the CLI builds)::
     sim.run()
 """
 
-
-def _package_version() -> str:
-    """The installed distribution's version (pyproject.toml is the one source)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("poregrain")
-    except PackageNotFoundError:  # an uninstalled source tree: read its pyproject.toml
-        import tomllib
-        from pathlib import Path
-
-        pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
-        try:
-            return str(tomllib.loads(pyproject.read_text())["project"]["version"])
-        except (OSError, KeyError, ValueError):
-            return "0+unknown"
-
-
-__version__ = _package_version()
-
 # OMP_WAIT_POLICY is not set here: importing poregrain leaves the environment alone. The
 # runner (poregrain run, the campaign, poregrain bench) sets OMP_WAIT_POLICY=ACTIVE for
 # run.parallel runs before the first Model starts Numba's threads; see docs/user_guide.md
 # ("Using all cores") for Python users.
-
 from .fluid.boundary_conditions import Drained, PartiallyDrained, Undrained  # noqa: E402
 from .fluid.pore_fluid import PoreFluid  # noqa: E402
 from .grains.hertz_mindlin import HertzMindlin  # noqa: E402
@@ -55,6 +34,7 @@ from .schedules import (  # noqa: E402
 )
 from .simulation import Callback, Simulation  # noqa: E402
 from .state import Box, GrainState  # noqa: E402
+from .version import __version__ as __version__  # noqa: E402  (own module: no circle)
 from .walls.shear_walls import ShearWalls  # noqa: E402
 from .write.checkpoint import Checkpointer  # noqa: E402
 from .write.hdf5 import HDF5Writer  # noqa: E402

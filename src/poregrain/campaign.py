@@ -582,7 +582,7 @@ def _campaign_figures(
     import numpy as np
 
     from poregrain.plot._common import new_figure, save
-    from poregrain.write.hdf5 import read_timeseries
+    from poregrain.write.readers import read_timeseries
 
     fig_dir = root / "figures"
     paths: list[Path] = []
@@ -678,7 +678,7 @@ def _fig8(root: Path, pair: Sequence[str], analyses: Mapping[str, Any]) -> Path:
 
     from poregrain.analysis.run_analysis import porosity_rate
     from poregrain.plot._common import new_figure, save
-    from poregrain.write.hdf5 import read_timeseries
+    from poregrain.write.readers import read_timeseries
 
     fig = new_figure(9.0, 7.0)
     axes = fig.subplots(4, 2, sharex="col", squeeze=False)

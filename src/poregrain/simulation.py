@@ -5,17 +5,8 @@ run (writers, checkpoints, progress, the instability check, load ramps) is an *o
 added with :meth:`Simulation.add` and fired by its schedule, in the order documented in
 :meth:`Simulation.run`.
 
-An operation is any object with
-
-* ``schedule``: a schedule (see :mod:`poregrain.schedules`) or an ``int`` (every n steps);
-* ``__call__(simulation)``: what it does when its schedule fires;
-* optionally ``kind``: one of :data:`KINDS` (default ``"callback"``), which decides its place
-  in the order; ops of the same kind fire in the order they were added;
-* optionally ``get_state() / set_state(state)``: restored by ``run(pickup=...)``;
-* optionally ``finalize(simulation)``: called once at the end of every ``run`` call, however
-  it ends (close files, print a summary);
-* ``write(payload)``: required for kind ``"checkpointer"`` (see
-  :class:`poregrain.write.checkpoint.Checkpointer`).
+What an operation is (its ``schedule``, ``kind``, optional ``get_state``/``set_state`` and
+``finalize``) and the order of kinds: :mod:`poregrain.operations`.
 
 Example:
     >>> import numpy as np
@@ -43,14 +34,21 @@ import signal
 import threading
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from time import perf_counter
 from typing import Any, Protocol
 
 from poregrain.clock import Clock
 from poregrain.errors import CheckpointError, ConfigError, InstabilityError
+from poregrain.operations import KINDS, PHASES, STOP_REASONS, Entry, check_operation, type_name
 from poregrain.schedules import ScheduleLike, as_schedule, steps_until_time, time_reached
+from poregrain.write.checkpoint import (
+    FORMAT_VERSION,
+    CheckpointFile,
+    list_checkpoints,
+    load_latest,
+    read_checkpoint,
+)
 
 __all__ = [
     "KINDS",
@@ -60,22 +58,6 @@ __all__ = [
     "ModelProtocol",
     "STOP_REASONS",
 ]
-
-PHASES = ("check", "writer", "checkpointer", "callback", "updater")
-"""Operation kinds in the order they fire at each clock value (updaters then step)."""
-
-KINDS = frozenset(PHASES)
-"""Valid values of an operation's ``kind``."""
-
-STOP_REASONS = (
-    "stop_time",
-    "stop_iteration",
-    "wall_time_limit",
-    "signal",
-    "instability",
-    "error",
-)
-"""Values ``Simulation.stop_reason`` takes after ``run`` (``None`` before)."""
 
 _CHECK, _WRITER, _CHECKPOINTER, _CALLBACK, _UPDATER = range(len(PHASES))
 _MAX_CHUNK = 1 << 30
@@ -149,19 +131,6 @@ class Callback:
         return f"Callback({name}, schedule={self.schedule!r}, kind={self.kind!r})"
 
 
-@dataclass
-class _Entry:
-    op: Any
-    schedule: Any
-    kind: str
-    last_fired: int | None = None
-
-
-def _type_name(op: Any) -> str:
-    cls = type(op)
-    return f"{cls.__module__}.{cls.__qualname__}"
-
-
 def _optional_positive(value: Any, key: str, integer: bool = False) -> Any:
     if value is None:
         return None
@@ -230,7 +199,7 @@ class Simulation:
         self.stop_reason: str | None = None
         self.picked_up_from: Path | None = None
         self.run_start_iteration = 0
-        self._entries: list[_Entry] = []
+        self._entries: list[Entry] = []
         self._next_phase = _CHECK
         self._anchor = (0, 0.0, float(self.dt))  # time = anchor_time + (i - anchor_i) * dt
         self._last_good: dict[str, Any] | None = None
@@ -266,20 +235,10 @@ class Simulation:
             ConfigError: if ``op`` has no valid ``schedule``, an unknown ``kind``, is a
                 checkpointer without ``write``, or was already added.
         """
-        if not callable(op):
-            raise ConfigError(f"operation {op!r} is not callable", "op", op)
-        if not hasattr(op, "schedule"):
-            raise ConfigError(f"operation {op!r} has no schedule", "op.schedule", None)
-        kind = getattr(op, "kind", "callback")
-        if kind not in KINDS:
-            raise ConfigError(
-                f"operation {op!r} has unknown kind {kind!r}", "op.kind", kind, sorted(KINDS)
-            )
-        if kind == "checkpointer" and not callable(getattr(op, "write", None)):
-            raise ConfigError(f"checkpointer {op!r} has no write(payload) method", "op.write", None)
+        kind = check_operation(op)
         if any(entry.op is op for entry in self._entries):
             raise ConfigError(f"operation {op!r} was already added", "op", op)
-        self._entries.append(_Entry(op, as_schedule(op.schedule), kind))
+        self._entries.append(Entry(op, as_schedule(op.schedule), kind))
         return op
 
     @property
@@ -564,8 +523,6 @@ class Simulation:
 
     # ------------------------------------------------------------------ checkpoints
     def _capture(self) -> dict[str, Any]:
-        from poregrain.write.checkpoint import FORMAT_VERSION
-
         anchor_iteration, anchor_time, anchor_dt = self._anchor
         operations = []
         for entry in self._entries:
@@ -575,7 +532,7 @@ class Simulation:
             op_state = entry.op.get_state() if hasattr(entry.op, "get_state") else None
             operations.append(
                 {
-                    "type": _type_name(entry.op),
+                    "type": type_name(entry.op),
                     "kind": entry.kind,
                     "last_fired": entry.last_fired,
                     "schedule": schedule_state,
@@ -615,13 +572,6 @@ class Simulation:
         return payload
 
     def _pickup(self, source: bool | str | Path) -> None:
-        from poregrain.write.checkpoint import (
-            CheckpointFile,
-            list_checkpoints,
-            load_latest,
-            read_checkpoint,
-        )
-
         if source is True:
             checkpointers = self.checkpointers
             if not checkpointers:
@@ -656,7 +606,7 @@ class Simulation:
     def _restore(self, payload: dict[str, Any], path: Path) -> None:
         saved = payload["operations"]
         saved_types = [op["type"] for op in saved]
-        current_types = [_type_name(entry.op) for entry in self._entries]
+        current_types = [type_name(entry.op) for entry in self._entries]
         if saved_types != current_types:
             raise CheckpointError(
                 f"checkpoint {path} was written by a simulation with operations {saved_types}, "

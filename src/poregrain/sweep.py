@@ -369,7 +369,7 @@ def _events(root: Path, config: Any) -> float:
     """Sustained liquefaction events (:func:`poregrain.analysis.drained.sustained_events`)."""
     from poregrain.analysis.drained import sustained_events
     from poregrain.analysis.run_analysis import run_parameters
-    from poregrain.write.hdf5 import read_timeseries
+    from poregrain.write.readers import read_timeseries
 
     ts = read_timeseries(root / "output.h5")
     return float(sustained_events(ts, run_parameters(config.to_dict(), ts))["count"])

@@ -126,7 +126,7 @@ def porosity_rate(
 
 # ----------------------------------------------------------------------------- parameters
 def _config(directory: Path) -> dict[str, Any]:
-    from poregrain.write.hdf5 import read_metadata
+    from poregrain.write.readers import read_metadata
 
     try:
         config = read_metadata(directory)["config"]
@@ -264,7 +264,7 @@ def correlations(
 
 
 def _snapshot_extrema(directory: Path) -> tuple[np.ndarray, np.ndarray]:
-    from poregrain.write.hdf5 import read_snapshot, snapshot_indices
+    from poregrain.write.readers import read_snapshot, snapshot_indices
 
     times, values = [], []
     for i in snapshot_indices(directory):
@@ -424,7 +424,7 @@ def pressure_profiles(
     (1 for an exact parabola), ``ratio_eq36`` = a / (−(η/2k0)dΦ/dt) and ``ratio_model``.
     Empty without fluid snapshots; predictions NaN for undrained runs (k0 = 0).
     """
-    from poregrain.write.hdf5 import read_snapshot, snapshot_indices
+    from poregrain.write.readers import read_snapshot, snapshot_indices
 
     directory = Path(directory)
     time = np.asarray(ts["time"], dtype=float)
@@ -600,7 +600,7 @@ def analyze_run(
     Raises:
         FileNotFoundError: no ``output.h5`` in ``directory``.
     """
-    from poregrain.write.hdf5 import find_output, read_timeseries
+    from poregrain.write.readers import find_output, read_timeseries
 
     if not Path(directory).exists():
         raise FileNotFoundError(f"{directory} does not exist")
@@ -679,7 +679,7 @@ def jsonable(value: Any) -> Any:
 def _event_snapshots(directory: Path, liquefaction: Mapping[str, Any]) -> list[int]:
     """Snapshot indices before, during and after the first liquefaction event (Figs. 12,
     14, 17), else the first (after t0), the one with the largest |P| and the last."""
-    from poregrain.write.hdf5 import read_snapshot, snapshot_indices
+    from poregrain.write.readers import read_snapshot, snapshot_indices
 
     indices = snapshot_indices(directory)
     if not indices:
@@ -724,7 +724,7 @@ def plot_analysis(
     ``analysis_snapshots.png`` (Figs. 12, 14, 17).
     """
     from poregrain.plot._common import new_figure, save
-    from poregrain.write.hdf5 import read_timeseries
+    from poregrain.write.readers import read_timeseries
 
     root = Path(directory)
     fig_dir = root / "figures"
@@ -852,7 +852,7 @@ def plot_analysis(
 def _plot_event_snapshots(root: Path, liquefaction: Mapping[str, Any], dpi: float) -> list[Path]:
     from poregrain.plot._common import new_figure, save
     from poregrain.plot.snapshot import draw_snapshot, figure_size
-    from poregrain.write.hdf5 import read_snapshot
+    from poregrain.write.readers import read_snapshot
 
     try:
         chosen = _event_snapshots(root, liquefaction)

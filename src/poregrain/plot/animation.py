@@ -53,7 +53,7 @@ def animate(
     """
     import imageio.v3 as iio
 
-    from poregrain.write.hdf5 import find_output, read_snapshot, snapshot_indices
+    from poregrain.write.readers import find_output, read_snapshot, snapshot_indices
 
     h5 = find_output(directory)
     indices = _frame_indices(snapshot_indices(h5), max_frames)

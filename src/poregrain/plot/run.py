@@ -36,7 +36,7 @@ def plot_run(
     Returns:
         The written image paths.
     """
-    from poregrain.write.hdf5 import find_output, snapshot_indices
+    from poregrain.write.readers import find_output, snapshot_indices
 
     h5 = find_output(directory)
     figures = h5.parent / "figures"

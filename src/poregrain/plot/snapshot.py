@@ -337,7 +337,7 @@ def plot_snapshot(
     Returns:
         The matplotlib ``Figure``.
     """
-    from poregrain.write.hdf5 import read_snapshot
+    from poregrain.write.readers import read_snapshot
 
     snapshot = read_snapshot(directory, index)
     if ax is None:
@@ -376,7 +376,7 @@ def plot_pressure(
     Raises:
         ValueError: if the run has no fluid.
     """
-    from poregrain.write.hdf5 import read_snapshot
+    from poregrain.write.readers import read_snapshot
 
     snapshot = read_snapshot(directory, index)
     if "pressure" not in snapshot or "grid_x" not in snapshot:

@@ -15,7 +15,8 @@ __all__ = ["plot_timeseries"]
 
 
 def _snapshot_times(directory: str | os.PathLike) -> np.ndarray:
-    from poregrain.write.hdf5 import _h5py, find_output, open_for_reading
+    from poregrain.write.output_layout import _h5py
+    from poregrain.write.readers import find_output, open_for_reading
 
     _h5py()
     with open_for_reading(find_output(directory)) as f:
@@ -58,7 +59,7 @@ def plot_timeseries(
     Returns:
         The matplotlib ``Figure``.
     """
-    from poregrain.write.hdf5 import read_timeseries
+    from poregrain.write.readers import read_timeseries
 
     ts = read_timeseries(directory)
     time = np.asarray(ts.get("time", np.zeros(0)), dtype=float)

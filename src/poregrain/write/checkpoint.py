@@ -44,15 +44,12 @@ import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from poregrain.errors import CheckpointError, ConfigError
 from poregrain.schedules import ScheduleLike, SpecifiedTimes, as_schedule
-
-if TYPE_CHECKING:
-    from poregrain.simulation import Simulation
 
 __all__ = [
     "FORMAT_VERSION",
@@ -326,6 +323,12 @@ def load_latest(directory: str | os.PathLike[str]) -> CheckpointFile:
 
 
 # --------------------------------------------------------------------------- operation
+class Checkpointable(Protocol):
+    """What a checkpointer needs of the simulation it runs in (see ``Simulation``)."""
+
+    def checkpoint_state(self) -> dict[str, Any]: ...
+
+
 class Checkpointer:
     """Operation that writes checkpoints; restart with ``Simulation.run(pickup=True)``.
 
@@ -367,7 +370,7 @@ class Checkpointer:
         self.metadata = dict(metadata) if metadata else None
         self.last_path: Path | None = None
 
-    def __call__(self, simulation: Simulation) -> None:
+    def __call__(self, simulation: Checkpointable) -> None:
         """Write a checkpoint of ``simulation`` now."""
         self.write(simulation.checkpoint_state())
 

@@ -61,250 +61,53 @@ from typing import Any
 
 import numpy as np
 
-from poregrain.schedules import Schedule, as_schedule
+from poregrain.json_data import plain
+from poregrain.schedules import as_schedule
+from poregrain.version import __version__
+from poregrain.write.output_layout import (
+    _CONTACT_NAMES,
+    _GRAIN_NAMES,
+    _SNAPSHOT_ATTRS,
+    CONVENTIONS,
+    DEFAULT_FILENAME,
+    FORMAT,
+    GRID_FIELDS,
+    LONG_NAMES,
+    RESERVED_NAMES,
+    SNAPSHOT_DIM,
+    TIME_DIM,
+    UNITS,
+    _attach,
+    _h5py,
+    _scale,
+    _series_names,
+    _snapshot_names,
+)
+from poregrain.write.readers import (  # re-exported: the readers' old import path
+    find_output,
+    open_for_reading,
+    read_metadata,
+    read_snapshot,
+    read_timeseries,
+    snapshot_indices,
+)
+from poregrain.write.summary import write_summary
+from poregrain.write.writer_schedule import WriterSchedule
 
 __all__ = [
     "DEFAULT_FILENAME",
     "LONG_NAMES",
     "UNITS",
     "HDF5Writer",
+    "WriterSchedule",
     "find_output",
     "read_metadata",
     "read_snapshot",
     "read_timeseries",
+    "open_for_reading",
     "snapshot_indices",
+    "to_json",
 ]
-
-DEFAULT_FILENAME = "output.h5"
-FORMAT = "poregrain-output-2"
-CONVENTIONS = "CF-1.8"
-#: Name of the unlimited dimension (and coordinate) of the time series rows.
-TIME_DIM = "time"
-#: Name of the unlimited dimension (and coordinate) of the snapshots.
-SNAPSHOT_DIM = "snapshot_time"
-#: Snapshot fields stored at the root on (snapshot_time, y, x).
-GRID_FIELDS = ("pressure", "porosity_field")
-_GRAIN_NAMES = ("position", "radius", "velocity", "omega", "group", "contact_stress")
-_CONTACT_NAMES = ("contact_pairs", "contact_normal_force", "contact_tangential_force")
-#: Root names the snapshots use; a time-series output of one of these names is skipped.
-RESERVED_NAMES = frozenset(
-    {SNAPSHOT_DIM, "snapshot_iteration", "y_bottom", "y_top", "x", "y", "grid_y", "snapshots"}
-    | set(GRID_FIELDS)
-)
-#: ``NAME`` attribute netCDF-4 gives a dimension that has no coordinate variable.
-NETCDF_DIM_ONLY = "This is a netCDF dimension but not a netCDF variable."
-_SCALE_ATTRS = frozenset(
-    {"CLASS", "NAME", "REFERENCE_LIST", "DIMENSION_LIST", "_Netcdf4Dimid", "_Netcdf4Coordinates"}
-)
-
-#: SI unit of every quantity the model reports (diagnostics and snapshot fields).
-UNITS: dict[str, str] = {
-    "time": "s",
-    "iteration": "1",
-    "porosity": "1",
-    "wall_height": "m",
-    "shear_stress": "Pa",
-    "normal_stress": "Pa",
-    "friction": "1",
-    "coordination": "1",
-    "kinetic_energy": "J",
-    "pressure_mean": "Pa",
-    "pressure_centre": "Pa",
-    "pressure_min": "Pa",
-    "pressure_max": "Pa",
-    "porosity_rate": "1/s",
-    "grid_porosity": "1",
-    "snapshot_time": "s",
-    "snapshot_iteration": "1",
-    "x": "m",
-    "y": "m",
-    "position": "m",
-    "radius": "m",
-    "velocity": "m/s",
-    "omega": "rad/s",
-    "group": "1",
-    "contact_stress": "Pa",
-    "contact_pairs": "1",
-    "contact_normal_force": "N",
-    "contact_tangential_force": "N",
-    "pressure": "Pa",
-    "porosity_field": "1",
-    "grid_x": "m",
-    "grid_y": "m",
-    "box_length": "m",
-    "y_bottom": "m",
-    "y_top": "m",
-}
-
-#: Human-readable names (used as ``long_name`` attrs and plot labels).
-LONG_NAMES: dict[str, str] = {
-    "time": "simulated time",
-    "iteration": "time step number",
-    "porosity": "mean porosity Φ̄",
-    "wall_height": "distance between wall lines",
-    "shear_stress": "shear stress on the top wall τ",
-    "normal_stress": "normal stress on the top wall σ_n",
-    "friction": "apparent friction μ_a = τ/σ_n",
-    "coordination": "mean coordination number",
-    "kinetic_energy": "kinetic energy of the free grains",
-    "pressure_mean": "mean excess pore pressure P̄",
-    "pressure_centre": "mean excess pore pressure of the grid's centre row",
-    "pressure_min": "minimum excess pore pressure",
-    "pressure_max": "maximum excess pore pressure",
-    "porosity_rate": "rate of change of mean porosity dΦ̄/dt",
-    "grid_porosity": "mean porosity on the fluid grid",
-    "snapshot_time": "simulated time of the snapshot",
-    "snapshot_iteration": "time step number of the snapshot",
-    "x": "x of fluid grid nodes",
-    "y": "y of fluid grid node rows at the first snapshot (each snapshot's: grid_y)",
-    "y_bottom": "y of the bottom wall line",
-    "y_top": "y of the top wall line",
-    "position": "grain centre (x, y)",
-    "radius": "grain radius",
-    "velocity": "grain velocity (u, v)",
-    "omega": "grain angular velocity",
-    "group": "grain group (0 free, 1 bottom wall, 2 top wall)",
-    "contact_stress": "contact-borne mean normal stress of the grain",
-    "contact_pairs": "indices of the two grains in contact",
-    "contact_normal_force": "normal contact force",
-    "contact_tangential_force": "tangential contact force",
-    "pressure": "excess pore pressure",
-    "porosity_field": "porosity on the fluid grid",
-    "grid_x": "x of fluid grid nodes",
-    "grid_y": "y of fluid grid nodes",
-    "box_length": "periodic length of the layer L_x",
-}
-
-_SNAPSHOT_ATTRS = ("time", "box_length", "y_bottom", "y_top")
-
-
-def _h5py():  # imported here only, so ``import poregrain`` stays light (style rule 8)
-    import h5py
-
-    return h5py
-
-
-# ---------------------------------------------------------------------- netCDF-4 helpers
-def _scale(
-    group: Any,
-    name: str,
-    data: Any = None,
-    *,
-    size: int = 0,
-    unlimited: bool = False,
-    dtype: Any = np.float64,
-    attrs: Mapping[str, Any] | None = None,
-) -> Any:
-    """A netCDF-4 dimension in ``group``: an HDF5 dimension scale named ``name``.
-
-    With ``data`` (or ``dtype`` and ``unlimited``) it is a coordinate variable; with
-    ``data=None`` and ``attrs=None`` it is a dimension without a variable (netCDF's
-    marker ``NAME``). A zero-length dimension is made unlimited (netCDF-4 has no fixed
-    dimension of length 0).
-    """
-    if name in group:
-        return group[name]
-    if data is not None:
-        data = np.asarray(data)
-        size, dtype = len(data), data.dtype
-    unlimited = unlimited or size == 0
-    kwargs: dict[str, Any] = {"maxshape": (None,)} if unlimited else {}
-    if unlimited:
-        kwargs["chunks"] = (1024,)
-    ds = group.create_dataset(name, shape=(size,), dtype=dtype, **kwargs)
-    if data is not None and size:
-        ds[...] = data
-    if data is None and attrs is None:
-        ds.make_scale(f"{NETCDF_DIM_ONLY}{size:10d}")
-    else:
-        ds.make_scale(name)
-    for key, value in (attrs or {}).items():
-        ds.attrs[key] = value
-    return ds
-
-
-def _attach(dataset: Any, scales: list[Any]) -> None:
-    """Attach one dimension scale per axis of ``dataset`` (netCDF's variable dims)."""
-    for axis, scale in enumerate(scales):
-        dataset.dims[axis].attach_scale(scale)
-
-
-def _is_dimension_only(dataset: Any) -> bool:
-    """Whether a dataset is a netCDF dimension without a variable (not data)."""
-    name = dataset.attrs.get("NAME", b"")
-    name = name.decode() if isinstance(name, bytes) else str(name)
-    return name.startswith(NETCDF_DIM_ONLY)
-
-
-def _first_dim(dataset: Any) -> str | None:
-    """Name of the dimension scale attached to axis 0, or ``None``."""
-    if dataset.ndim == 0 or "DIMENSION_LIST" not in dataset.attrs:
-        return None
-    scales = dataset.dims[0]
-    if len(scales) == 0:
-        return None
-    return scales[0].name.rsplit("/", 1)[-1]
-
-
-def _grouped_layout(file: Any) -> bool:
-    """Whether the file has the layout of format 1 (a ``/timeseries`` group)."""
-    return isinstance(file.get("timeseries", getlink=True), _h5py().HardLink) and isinstance(
-        file["timeseries"], _h5py().Group
-    )
-
-
-def _series_names(file: Any) -> list[str]:
-    """Names of the root variables on the ``time`` dimension (``time`` first)."""
-    h5py = _h5py()
-    if TIME_DIM not in file:
-        return []
-    names = [TIME_DIM]
-    for name, obj in file.items():
-        if name != TIME_DIM and isinstance(obj, h5py.Dataset) and _first_dim(obj) == TIME_DIM:
-            names.append(name)
-    return names
-
-
-def _snapshot_names(file: Any) -> list[str]:
-    """Names of the root variables on the ``snapshot_time`` dimension."""
-    h5py = _h5py()
-    if SNAPSHOT_DIM not in file:
-        return []
-    names = [SNAPSHOT_DIM]
-    for name, obj in file.items():
-        if name != SNAPSHOT_DIM and isinstance(obj, h5py.Dataset):
-            if _first_dim(obj) == SNAPSHOT_DIM:
-                names.append(name)
-    return names
-
-
-def find_output(path: str | os.PathLike) -> Path:
-    """Resolve a run folder or a file path to the HDF5 output file.
-
-    Args:
-        path: a run folder holding ``output.h5``, or the ``.h5`` file itself.
-
-    Returns:
-        The path of the HDF5 file.
-
-    Raises:
-        FileNotFoundError: if no output file is found.
-    """
-    path = Path(path)
-    if path.is_dir():
-        candidate = path / DEFAULT_FILENAME
-        if candidate.exists():
-            return candidate
-        found = sorted(path.glob("*.h5"))
-        if len(found) == 1:
-            return found[0]
-        raise FileNotFoundError(
-            f"no {DEFAULT_FILENAME} in {path} (not a run folder, or its run has not written "
-            "any output yet)"
-        )
-    if not path.exists():
-        raise FileNotFoundError(f"{path} does not exist (expected a run folder or an .h5 file)")
-    return path
 
 
 def _as_schedule(schedule: Any) -> Any:
@@ -312,84 +115,9 @@ def _as_schedule(schedule: Any) -> Any:
     return as_schedule(schedule)
 
 
-class WriterSchedule(Schedule):
-    """Schedule of an :class:`HDF5Writer`: fires when the time-series or the snapshot
-    schedule fires, and remembers which of them did.
-
-    Each sub-schedule is asked exactly once per call, so stateful schedules (a
-    ``TimeInterval`` remembering its last actuation) behave as if used alone.
-
-    Args:
-        timeseries: schedule of the time-series rows.
-        snapshots: schedule of the snapshots, or ``None`` for none.
-    """
-
-    def __init__(self, timeseries: Any, snapshots: Any | None = None) -> None:
-        self.timeseries = timeseries
-        self.snapshots = snapshots
-        self.fired_iteration: int | None = None
-        self.fired_timeseries = False
-        self.fired_snapshots = False
-
-    def __call__(self, clock: Any) -> bool:
-        self.fired_timeseries = bool(self.timeseries(clock))
-        self.fired_snapshots = bool(self.snapshots(clock)) if self.snapshots is not None else False
-        self.fired_iteration = int(clock.iteration)
-        return self.fired_timeseries or self.fired_snapshots
-
-    def _parts(self) -> list[Any]:
-        return [s for s in (self.timeseries, self.snapshots) if s is not None]
-
-    def steps_until(self, clock: Any, dt: float) -> int | None:
-        """Steps of ``dt`` until either sub-schedule fires, or ``None`` if unpredictable."""
-        steps = [s.steps_until(clock, dt) for s in self._parts()]
-        steps = [n for n in steps if n is not None]
-        return min(steps) if steps else None
-
-    def next_time(self) -> float | None:
-        """Earliest ``next_time()`` of the sub-schedules that have one [s], else ``None``."""
-        times = [s.next_time() for s in self._parts() if hasattr(s, "next_time")]
-        times = [t for t in times if t is not None]
-        return min(times) if times else None
-
-    def __repr__(self) -> str:
-        return f"WriterSchedule({self.timeseries!r}, snapshots={self.snapshots!r})"
-
-    def get_state(self) -> dict:
-        """State of both sub-schedules (for checkpoints)."""
-        return {
-            name: s.get_state()
-            for name, s in (("timeseries", self.timeseries), ("snapshots", self.snapshots))
-            if s is not None and hasattr(s, "get_state")
-        }
-
-    def set_state(self, state: Mapping) -> None:
-        """Restore what :meth:`get_state` returned."""
-        for name, value in state.items():
-            sub = getattr(self, name)
-            if sub is not None and hasattr(sub, "set_state"):
-                sub.set_state(value)
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    if value is None or isinstance(value, (str, int, float, bool)):
-        return value
-    return repr(value)
-
-
 def to_json(value: Any) -> str:
     """JSON text of a (nested) configuration; unknown objects become their ``repr``."""
-    return json.dumps(_jsonable(value), sort_keys=True)
+    return json.dumps(plain(value, nonfinite="keep"), sort_keys=True)
 
 
 class HDF5Writer:
@@ -500,8 +228,6 @@ class HDF5Writer:
         return self._file
 
     def _write_metadata(self, simulation: Any) -> None:
-        from poregrain import __version__
-
         attrs = self._file.attrs
         model = getattr(simulation, "model", None)
         config = self.config if self.config is not None else getattr(simulation, "config", None)
@@ -820,8 +546,6 @@ class HDF5Writer:
             self._file.close()
             self._file = None
         if self.summary and self.filename.exists():
-            from poregrain.write.summary import write_summary
-
             meta = read_metadata(self.filename)
             write_summary(
                 self.filename.parent,
@@ -898,128 +622,3 @@ class HDF5Writer:
     def __repr__(self) -> str:
         n_rows, n_snaps = self._rows, self._n_snapshots
         return f"HDF5Writer({str(self.filename)!r}, rows={n_rows}, snapshots={n_snaps})"
-
-
-# ---------------------------------------------------------------------- readers
-
-
-def open_for_reading(path):
-    """Open ``output.h5`` read-only without HDF5 file locking, so a file a running
-    simulation is writing can be inspected; falls back to the default locking when this
-    process already has the file open (HDF5 refuses mixed locking flags in one process)."""
-    import h5py
-
-    try:
-        return h5py.File(path, "r", locking=False)
-    except (OSError, TypeError):
-        return h5py.File(path, "r")
-
-
-def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
-    """Root attributes of an output file: ``config`` (dict), ``poregrain_version``,
-    ``seed`` (int or None), ``dt`` [s] (or None), ``units`` (dict), ``box_length`` [m]."""
-    _h5py()
-    with open_for_reading(find_output(path)) as f:
-        attrs = dict(f.attrs)
-    meta: dict[str, Any] = {}
-    for key, value in attrs.items():
-        if isinstance(value, bytes):
-            value = value.decode()
-        if isinstance(value, np.generic):
-            value = value.item()
-        meta[key] = value
-    meta["config"] = json.loads(meta.get("config", "{}"))
-    meta["units"] = json.loads(meta.get("units", "{}"))
-    if meta.get("seed", -1) == -1:
-        meta["seed"] = None
-    if isinstance(meta.get("dt"), float) and math.isnan(meta["dt"]):
-        meta["dt"] = None
-    meta.setdefault("poregrain_version", None)
-    return meta
-
-
-def read_timeseries(path: str | os.PathLike, with_attrs: bool = False) -> dict[str, Any]:
-    """Read ``/timeseries`` into memory.
-
-    Args:
-        path: run folder or HDF5 file.
-        with_attrs: also return ``{name: {"units": ..., "long_name": ...}}``.
-
-    Returns:
-        ``{name: np.ndarray}`` with ``time`` [s] and ``iteration`` first; with
-        ``with_attrs`` a tuple ``(arrays, attrs)``.
-    """
-    _h5py()
-    arrays: dict[str, np.ndarray] = {}
-    attrs: dict[str, dict[str, str]] = {}
-    with open_for_reading(find_output(path)) as f:
-        if _grouped_layout(f):  # format 1
-            ts = f["timeseries"]
-            names = list(ts)
-        else:
-            ts = f
-            names = _series_names(f)
-        order = [n for n in ("time", "iteration") if n in names]
-        order += [n for n in names if n not in order]
-        for name in order:
-            arrays[name] = ts[name][()]
-            attrs[name] = _plain_attrs(ts[name])
-    return (arrays, attrs) if with_attrs else arrays
-
-
-def _plain_attrs(dataset: Any) -> dict[str, Any]:
-    """A dataset's attributes without the HDF5 dimension-scale bookkeeping."""
-    return {k: _str(v) for k, v in dataset.attrs.items() if k not in _SCALE_ATTRS}
-
-
-def _str(value: Any) -> Any:
-    return value.decode() if isinstance(value, bytes) else value
-
-
-def snapshot_indices(path: str | os.PathLike) -> list[int]:
-    """Indices of the stored snapshots, in order."""
-    _h5py()
-    with open_for_reading(find_output(path)) as f:
-        return sorted(int(name) for name in f.get("snapshots", {}))
-
-
-def read_snapshot(path: str | os.PathLike, index: int = -1) -> dict[str, Any]:
-    """Read one snapshot.
-
-    Args:
-        path: run folder or HDF5 file.
-        index: snapshot index; negative counts from the last [default -1, the last].
-
-    Returns:
-        ``{field: np.ndarray}`` plus scalars ``time`` [s], ``iteration``, ``index`` and,
-        when stored, ``box_length``, ``y_bottom``, ``y_top`` [m].
-
-    Raises:
-        IndexError: if there is no such snapshot.
-    """
-    _h5py()
-    with open_for_reading(find_output(path)) as f:
-        snaps = f.get("snapshots")
-        names = sorted(snaps) if snaps is not None else []
-        if not names:
-            raise IndexError("the file holds no snapshots")
-        name = names[index] if index < 0 else f"{index:06d}"
-        if name not in snaps:
-            raise IndexError(f"no snapshot {index}")
-        group = snaps[name]
-        out: dict[str, Any] = {
-            key: group[key][()] for key in group if not _is_dimension_only(group[key])
-        }
-        for key, value in group.attrs.items():
-            out[key] = value.item() if isinstance(value, np.generic) else value
-        out["index"] = int(name)
-        row = names.index(name)
-        if SNAPSHOT_DIM in f and len(f[SNAPSHOT_DIM]) > row:  # grid fields at the root
-            for key in ("grid_y", *GRID_FIELDS):
-                if key in f and _first_dim(f[key]) == SNAPSHOT_DIM:
-                    out[key] = f[key][row]
-            if "grid_y" in out and "x" in f:
-                out["grid_x"] = f["x"][()]
-        if "box_length" not in out and "box_length" in f.attrs:
-            out["box_length"] = float(f.attrs["box_length"])
-    return out

@@ -38,7 +38,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from poregrain.write.hdf5 import find_output, read_snapshot, snapshot_indices
+from poregrain.write.readers import find_output, read_snapshot, snapshot_indices
 
 __all__ = ["COLUMNS", "export_lammps", "write_frame"]
 

@@ -23,15 +23,16 @@ Example:
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from poregrain.json_data import write_json
+from poregrain.write.output_layout import UNITS
 
 __all__ = ["HEADLINE", "default_steady_from", "headline_figures", "write_summary"]
 
@@ -94,25 +95,6 @@ def headline_figures(
     return out
 
 
-def _clean(value: Any) -> Any:
-    """JSON-safe copy: arrays to lists, NaN/inf to None, unknown objects to repr."""
-    if isinstance(value, Mapping):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
-    if isinstance(value, np.generic):
-        return _clean(value.item())
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, Path):
-        return str(value)
-    if value is None or isinstance(value, (str, int, bool)):
-        return value
-    return repr(value)
-
-
 def write_summary(
     directory: str | os.PathLike,
     config: Mapping[str, Any],
@@ -139,8 +121,6 @@ def write_summary(
     Returns:
         Path of the written ``summary.json``.
     """
-    from poregrain.write.hdf5 import UNITS
-
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     time = np.asarray(timeseries.get("time", []), dtype=float)
@@ -162,15 +142,5 @@ def write_summary(
         "steady_from_rule": rule,
         "headline": headline_figures(timeseries, steady_from) if time.size else {},
     }
-    path = directory / SUMMARY_FILENAME
-    fd, tmp = tempfile.mkstemp(prefix=".summary-", suffix=".json", dir=directory)
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(_clean(record), f, indent=2, sort_keys=False)
-            f.write("\n")
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a summary is meant to be read
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    path = write_json(directory / SUMMARY_FILENAME, record, indent=2, newline=True)
     return path

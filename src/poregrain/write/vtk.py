@@ -33,7 +33,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from poregrain.write.hdf5 import find_output, read_snapshot, snapshot_indices
+from poregrain.write.readers import find_output, read_snapshot, snapshot_indices
 
 __all__ = ["contact_segments", "export_vtk", "write_pvd"]
 

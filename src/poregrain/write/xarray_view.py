@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from poregrain.write.hdf5 import (
+from poregrain.write.output_layout import (
     GRID_FIELDS,
     LONG_NAMES,
     SNAPSHOT_DIM,
@@ -34,11 +34,8 @@ from poregrain.write.hdf5 import (
     _grouped_layout,
     _h5py,
     _plain_attrs,
-    find_output,
-    open_for_reading,
-    read_metadata,
-    read_timeseries,
 )
+from poregrain.write.readers import find_output, open_for_reading, read_metadata, read_timeseries
 
 __all__ = ["open_fields", "open_run"]
 

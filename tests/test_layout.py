@@ -1,0 +1,169 @@
+"""The source tree's shape (issue 13): small modules, no import circle, short kernel signatures.
+
+Static checks with :mod:`ast` over ``src/poregrain``; nothing is imported.
+
+* every ``.py`` module has at most :data:`MAX_LINES` lines;
+* the imports among poregrain modules form no circle. Every ``import``/``from … import``
+  counts, wherever it stands: at module level, inside a function (a lazy import dodges the
+  import-time error of a circle, not the circle), and under ``if TYPE_CHECKING:``. An edge
+  goes to the module named; ``from pkg import name`` goes to ``pkg.name`` when that is a
+  module, else to ``pkg`` (its ``__init__``). Parent packages run implicitly by an import
+  are not edges (every module would otherwise meet ``poregrain/__init__``);
+* no function decorated with Numba's ``njit`` (``@njit``, ``@njit(...)``, ``@numba.njit``,
+  ``@nb.njit(...)``) takes more than :data:`MAX_KERNEL_ARGS` parameters.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+PACKAGE = "poregrain"
+MAX_LINES = 650
+MAX_KERNEL_ARGS = 20
+
+
+def _modules() -> dict[str, Path]:
+    """Dotted module name → file, for every module of the package."""
+    out = {}
+    for path in sorted((SRC / PACKAGE).rglob("*.py")):
+        parts = list(path.relative_to(SRC).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+def _is_package(path: Path) -> bool:
+    return path.name == "__init__.py"
+
+
+def _imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
+    """The poregrain modules that module ``name`` imports, anywhere in its body."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    package = name if _is_package(path) else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name in modules:
+                    found.add(alias.name)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                if sub in modules:
+                    found.add(sub)
+                elif target in modules:
+                    found.add(target)
+    found.discard(name)
+    return found
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module → the poregrain modules it imports."""
+    modules = _modules()
+    return {name: _imports(name, path, modules) for name, path in modules.items()}
+
+
+def import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    circles: list[list[str]] = []
+    counter = 0
+
+    def visit(v: str) -> None:
+        nonlocal counter
+        index[v] = low[v] = counter
+        counter += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                circles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(circles)
+
+
+def _is_njit(decorator: ast.expr) -> bool:
+    target = decorator.func if isinstance(decorator, ast.Call) else decorator
+    if isinstance(target, ast.Name):
+        return target.id == "njit"
+    if isinstance(target, ast.Attribute):
+        return target.attr == "njit"
+    return False
+
+
+def kernel_signatures() -> list[tuple[str, int, str, int]]:
+    """(file, line, function, number of parameters) of every ``njit`` function."""
+    out = []
+    for path in sorted((SRC / PACKAGE).rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef) and any(map(_is_njit, node.decorator_list)):
+                a = node.args
+                n = len(a.posonlyargs) + len(a.args) + len(a.kwonlyargs)
+                n += (a.vararg is not None) + (a.kwarg is not None)
+                out.append((str(path.relative_to(SRC)), node.lineno, node.name, n))
+    return out
+
+
+def test_no_module_over_the_line_limit() -> None:
+    too_long = {}
+    for path in sorted((SRC / PACKAGE).rglob("*.py")):
+        n = len(path.read_text(encoding="utf-8").splitlines())
+        if n > MAX_LINES:
+            too_long[str(path.relative_to(SRC))] = n
+    assert not too_long, f"modules over {MAX_LINES} lines: {too_long}"
+
+
+def test_no_import_circle() -> None:
+    circles = import_circles(import_graph())
+    assert not circles, f"import circles among poregrain modules: {circles}"
+
+
+def test_no_kernel_over_the_argument_limit() -> None:
+    wide = [s for s in kernel_signatures() if s[3] > MAX_KERNEL_ARGS]
+    assert not wide, f"njit functions over {MAX_KERNEL_ARGS} parameters: {wide}"
+
+
+def test_the_checks_see_what_they_check() -> None:
+    """The helpers find imports, circles and kernels (guards against a silently empty scan)."""
+    graph = import_graph()
+    assert "poregrain.model" in graph and "poregrain.simulation" in graph
+    assert any(graph.values())
+    assert import_circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert import_circles({"a": {"b"}, "b": set()}) == []
+    assert len(kernel_signatures()) > 10
+    src = "@njit\ndef f(a):\n pass\n@numba.njit(cache=True)\ndef g(a, b):\n pass\n"
+    decorated = [
+        n
+        for n in ast.walk(ast.parse(src))
+        if isinstance(n, ast.FunctionDef) and any(map(_is_njit, n.decorator_list))
+    ]
+    assert [n.name for n in decorated] == ["f", "g"]
