@@ -303,7 +303,8 @@ def run_sweep(
         ConfigError: an invalid sweep, or a run folder holding another configuration;
             raised before any run starts.
     """
-    from poregrain.campaign import SKIP, _run_dask, _run_pool, plan_run
+    from poregrain.campaign.execute import run_dask, run_pool
+    from poregrain.campaign.plan import SKIP, plan_run
 
     say = log or (lambda text: print(text, file=sys.stderr, flush=True))
     if not isinstance(sweep, Sweep):
@@ -331,7 +332,7 @@ def run_sweep(
     errors: dict[str, str | None] = {}
     if todo:
         jobs = [(n, configs[n], str(root / n), plans[n], False) for n in todo]
-        runner = _run_dask if scheduler is not None else _run_pool
+        runner = run_dask if scheduler is not None else run_pool
         for i, rec in enumerate(runner(jobs, scheduler if scheduler is not None else int(workers))):
             errors[rec["preset"]] = rec["error"]
             state = rec["error"] or rec.get("stop_reason")
@@ -377,7 +378,7 @@ def _events(root: Path, config: Any) -> float:
 
 def _record(root: Path, config: Any) -> dict[str, Any]:
     """Headline numbers of one run folder (NaN where missing)."""
-    from poregrain.campaign import LEGS_FILE
+    from poregrain.campaign.legs import LEGS_FILE
 
     nan = math.nan
     rec: dict[str, Any] = {
@@ -447,7 +448,7 @@ def _collect(
     import numpy as np
     import xarray as xr
 
-    from poregrain import __version__
+    from poregrain.version import __version__
 
     keys = list(sweep.vary)
     shape = (*(len(sweep.vary[k]) for k in keys), sweep.realisations)
@@ -539,7 +540,7 @@ def _sweep_command(args: argparse.Namespace) -> int:
                 raise ValueError(f"--only must list run indices, not {args.only!r}") from None
         sweep = load_sweep(args.file)
         if args.dry_run:
-            from poregrain.campaign import plan_run
+            from poregrain.campaign.plan import plan_run
 
             for i, run in enumerate(sweep.runs):
                 action = plan_run(Path(args.out) / run.name, sweep.config(run))
@@ -568,6 +569,8 @@ def _sweep_command(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``sweep`` to the main parser's subcommands."""
+    from poregrain.campaign.cli import add_pool_arguments
+
     p = subparsers.add_parser(
         "sweep",
         help="run every combination of a sweep file (resumable), write sweep.nc",
@@ -575,8 +578,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("file", help="sweep TOML file (base, realisations, [set], [vary])")
     p.add_argument("--out", required=True, help="sweep folder (one run folder per combination)")
-    p.add_argument("--workers", default="1", help="local processes (default 1)")
-    p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
+    add_pool_arguments(p)
     p.add_argument(
         "--only", metavar="I[,J...]", help="run only these runs (indices from --dry-run)"
     )

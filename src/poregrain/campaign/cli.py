@@ -1,0 +1,85 @@
+"""Campaign runner: the Table 1 shear experiments of Goren et al. (2011), analysed and
+compared with the paper's claims: the ``poregrain campaign`` command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from poregrain.campaign.execute import run_campaign
+from poregrain.campaign.plan import CAMPAIGNS
+
+__all__ = ["add_pool_arguments", "register"]
+
+
+def add_pool_arguments(p: argparse.ArgumentParser) -> None:
+    """``--workers`` and ``--scheduler``: where the runs of a campaign or sweep run."""
+    p.add_argument("--workers", default="1", help="local processes (default 1)")
+    p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
+
+
+def _campaign_command(args: argparse.Namespace) -> int:
+    from poregrain.errors import PoregrainError
+
+    presets = [p.strip() for p in args.presets.split(",") if p.strip()] if args.presets else None
+    try:
+        duration = float(args.duration) if args.duration is not None else None
+        if duration is not None and not (duration > 0 and math.isfinite(duration)):
+            raise ValueError(
+                f"--duration must be a positive number of seconds, not {args.duration}"
+            )
+        try:
+            workers = int(args.workers)
+        except ValueError:
+            raise ValueError(f"--workers must be a whole number, not {args.workers!r}") from None
+        result = run_campaign(
+            args.name,
+            args.out,
+            workers=workers,
+            duration=duration,
+            presets=presets,
+            scheduler=args.scheduler,
+            overrides=args.set or [],
+            doc=args.doc,
+            realisations=args.realisations,
+        )
+    except (PoregrainError, ValueError) as err:
+        print(f"poregrain campaign: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        return 2
+    failed = [r["preset"] for r in result["table"] if r.get("error")]
+    for claim in result["claims"]:
+        print(f"{claim['holds']:>13}  {claim['claim']}")
+    print(f"report: {result['report']}")
+    if failed:
+        print(f"failed runs: {', '.join(failed)} (see <run>/run.log)", file=sys.stderr)
+        return 1
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``campaign`` to the main parser's subcommands."""
+    p = subparsers.add_parser(
+        "campaign",
+        help="run and analyse the Table 1 experiments (resumable), write report.md",
+        description=__doc__.splitlines()[0],
+    )
+    p.add_argument("name", choices=sorted(CAMPAIGNS), help="campaign (table1)")
+    p.add_argument("--out", required=True, help="campaign folder (one run folder per preset)")
+    add_pool_arguments(p)
+    p.add_argument("--duration", help="simulated shear time of every run [s] (default 0.5)")
+    p.add_argument("--presets", help="comma-separated subset, e.g. D1,D2")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override for every run, e.g. --set layer.rows=6 (repeatable)",
+    )
+    p.add_argument("--doc", help="also write the report there, e.g. docs/reproduction.md")
+    p.add_argument(
+        "--realisations",
+        default="1",
+        help="runs per preset with packing seeds s, s+1, ... into <preset>/r<i>/ (default 1)",
+    )
+    p.set_defaults(func=_campaign_command)
