@@ -18,7 +18,19 @@ numbers = st.one_of(
 values = st.one_of(
     numbers,
     st.sampled_from(
-        ["true", "drained", "undrained", "partial", "loose", "dense", '"x"', "[1, 2]", "", "nan"]
+        [
+            "true",
+            "drained",
+            "undrained",
+            "partial",
+            "partially_drained",
+            "loose",
+            "dense",
+            '"x"',
+            "[1, 2]",
+            "",
+            "nan",
+        ]
     ),
 )
 keys = st.sampled_from(
@@ -33,6 +45,11 @@ keys = st.sampled_from(
         "fluid.enabled",
         "fluid.bottom",
         "fluid.top",
+        "fluid.bottom.kind",
+        "fluid.top.kind",
+        "fluid.top.permeability",
+        "fluid.top.thickness",
+        "fluid.top.pressure",
         "fluid.viscosity",
         "fluid.permeability_prefactor",
         "fluid.grid_spacing",

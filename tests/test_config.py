@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from poregrain.config import (
     SCHEMA,
     Config,
+    Section,
     describe_preset,
     list_presets,
     load_config,
@@ -41,7 +42,8 @@ def test_defaults_validate() -> None:
         assert list(config[section]) == list(fields)
         for key, field in fields.items():
             assert config[section][key] == field.default
-            assert type(config[section][key]) is field.type
+            expected = Section if field.type is dict else field.type  # a sub-table
+            assert type(config[section][key]) is expected
     assert config["walls"]["normal_stress"] == 2.4e6
     assert config["fluid"]["permeability_prefactor"] == 4.6e-11
     assert config["layer"]["columns"] == 24 and config["layer"]["rows"] == 36
@@ -107,7 +109,7 @@ def test_demo_preset() -> None:
     c = load_config(preset="demo")
     assert (c.layer.columns, c.layer.rows) == (24, 16)
     assert c.walls.normal_stress == 2.4e6 and c.walls.shear_velocity == 0.76
-    assert c.fluid.bottom == c.fluid.top == "drained"
+    assert c.fluid.bottom.to_dict() == c.fluid.top.to_dict() == {"kind": "drained", "pressure": 0.0}
     assert c.fluid.permeability_prefactor == 4.6e-16 and c.fluid.enabled
     assert c.run.duration == 0.01
 
@@ -144,7 +146,7 @@ def test_table1_presets_match_paper(name: str) -> None:
     # k0 = 4.2875 k_c, printed to 3 digits (Eq. 24 at porosity 0.2, footnote c)
     assert f"{4.2875 * c.fluid.permeability_prefactor:.3g}" == f"{k0:.3g}"
     expected_bc = "drained" if name.startswith("D") else "undrained"
-    assert c.fluid.bottom == c.fluid.top == expected_bc
+    assert c.fluid.bottom.kind == c.fluid.top.kind == expected_bc
     assert c.fluid.enabled
     assert c.layer.preparation == ("loose" if name == "U14" else "dense")
 
@@ -160,7 +162,7 @@ def test_unknown_preset_suggests() -> None:
 def test_describe_preset_lists_changes() -> None:
     text = describe_preset("U14")
     assert text.splitlines()[0] == list_presets()["U14"]
-    assert 'preparation = "loose"' in text and 'bottom = "undrained"' in text
+    assert 'preparation = "loose"' in text and '[fluid.bottom]\nkind = "undrained"' in text
 
 
 # ----------------------------------------------------------------------------- layering
@@ -189,7 +191,7 @@ def test_layers_compose(tmp_path: Path) -> None:
         ("run.parallel=true", "run", "parallel", True, bool),
         ("layer.preparation=loose", "layer", "preparation", "loose", str),
         ('layer.preparation="loose"', "layer", "preparation", "loose", str),
-        (" fluid.bottom = undrained ", "fluid", "bottom", "undrained", str),
+        (" fluid.bottom.kind = undrained ", "fluid", "bottom", {"kind": "undrained"}, type(None)),
         ("layer.packing_cache=/tmp/cache dir", "layer", "packing_cache", "/tmp/cache dir", str),
         ("gravity.y=-9.81", "gravity", "y", -9.81, float),
         ("layer.packing_cache=", "layer", "packing_cache", "", str),
@@ -197,6 +199,8 @@ def test_layers_compose(tmp_path: Path) -> None:
 )
 def test_overrides_are_typed(override: str, section: str, key: str, expected: Any, kind: type):
     value = load_config(overrides=[override])[section][key]
+    if isinstance(expected, dict):  # a sub-table
+        value, expected, kind = value.to_dict(), expected, dict
     assert value == expected and type(value) is kind
 
 
@@ -291,7 +295,7 @@ def _bad_values() -> list[tuple[str, str, Any]]:
                 cases.append((section, key, "nonsense"))
             if f.minimum is not None:
                 cases.append((section, key, f.type(f.minimum - 1)))
-                if f.exclusive_minimum:
+                if f.exclusive_minimum and f.minimum != f.off:  # the off value is allowed
                     cases.append((section, key, f.type(f.minimum)))
             if f.maximum is not None:
                 cases.append((section, key, f.type(f.maximum + 1)))
@@ -360,34 +364,111 @@ def test_int_for_float_and_numpy_scalars_are_accepted() -> None:
 def test_choice_error_suggests() -> None:
     with pytest.raises(ConfigError, match='did you mean "loose"'):
         validate({"layer": {"preparation": "Loose"}})
-    with pytest.raises(ConfigError, match='did you mean "partial"'):
-        validate({"fluid": {"top": "parital"}})
+    with pytest.raises(ConfigError, match='did you mean "partially_drained"'):
+        validate({"fluid": {"top": {"kind": "partialy_drained"}}})
+    with pytest.raises(
+        ConfigError, match='fluid.bottom.kind = "undrianed".*did you mean "undrained"'
+    ):
+        load_config(overrides=["fluid.bottom.kind=undrianed"])
 
 
 @pytest.mark.parametrize("side", ["bottom", "top"])
-def test_partial_needs_permeability_and_thickness(side: str) -> None:
+def test_partially_drained_needs_permeability_and_thickness(side: str) -> None:
     with pytest.raises(ConfigError) as info:
-        validate({"fluid": {side: "partial"}})
+        validate({"fluid": {side: {"kind": "partially_drained"}}})
     text = str(info.value)
-    assert f"fluid.{side}_permeability" in text and f"fluid.{side}_thickness" in text
-    ok = validate(
-        {"fluid": {side: "partial", f"{side}_permeability": 1e-15, f"{side}_thickness": 1e-3}}
+    assert "2 problems" in text
+    assert f"fluid.{side}.permeability is required" in text
+    assert f"fluid.{side}.thickness is required" in text and "[m]" in text
+    table = {"kind": "partially_drained", "permeability": 1e-15, "thickness": 1e-3}
+    ok = validate({"fluid": {side: table}})
+    assert ok.fluid[side].to_dict() == {**table, "pressure": 0.0}
+    with pytest.raises(ConfigError, match=rf"fluid.{side}.thickness = -1.0 is out of range"):
+        validate({"fluid": {side: {**table, "thickness": -1.0}}})
+
+
+def test_subtable_keys_belong_to_their_kind() -> None:
+    with pytest.raises(
+        ConfigError, match='fluid.top.permeability is not a key of kind = "drained"'
+    ):
+        validate({"fluid": {"top": {"permeability": 1e-15}}})
+    with pytest.raises(ConfigError, match='did you mean "fluid.top.thickness"'):
+        validate({"fluid": {"top": {"thicknes": 1e-3}}})
+    with pytest.raises(ConfigError, match="must be a table"):
+        validate({"fluid": {"top": 3}})
+    with pytest.raises(ConfigError, match="fluid.top.kind"):
+        load_config(overrides=["fluid.top.knd=drained"])
+    with pytest.raises(ConfigError, match="unknown key"):
+        load_config(overrides=["fluid.viscosity.kind=drained"])
+
+
+def test_subtable_layers_merge_and_a_new_kind_starts_afresh(tmp_path: Path) -> None:
+    path = tmp_path / "case.toml"
+    path.write_text(
+        '[fluid.top]\nkind = "partially_drained"\npermeability = 1e-16\nthickness = 1e-3\n',
+        encoding="utf-8",
     )
-    assert ok.fluid[side] == "partial"
+    c = load_config(path, overrides=["fluid.top.pressure=1e5"])  # merges into the file's
+    assert c.fluid.top.to_dict() == {
+        "kind": "partially_drained",
+        "permeability": 1e-16,
+        "thickness": 1e-3,
+        "pressure": 1e5,
+    }
+    c = load_config(path, overrides=["fluid.top.kind=undrained"])  # drops the old keys
+    assert c.fluid.top.to_dict() == {"kind": "undrained"}
+    assert validate(tomllib.loads(c.to_toml())) == c
+
+
+def test_old_flat_boundary_keys_still_read_with_a_warning(tmp_path: Path) -> None:
+    old = {"top": "partial", "top_permeability": 1e-16, "top_thickness": 1e-3}
+    with pytest.deprecated_call(match=r'\[fluid.top\] kind = "partially_drained"'):
+        c = validate({"fluid": {**old, "bottom": "undrained", "bottom_pressure": 0.0}})
+    assert c.fluid.top.to_dict() == {
+        "kind": "partially_drained",
+        "permeability": 1e-16,
+        "thickness": 1e-3,
+        "pressure": 0.0,
+    }
+    assert c.fluid.bottom.to_dict() == {"kind": "undrained"}
+    with pytest.deprecated_call(match="--set fluid.bottom.kind=undrained"):
+        c = load_config(overrides=["fluid.bottom=undrained"])
+    assert c.fluid.bottom.kind == "undrained"
+    # an old run folder's config.toml (every flat key) reads back as the new form
+    text = '[fluid]\nbottom = "drained"\ntop = "drained"\n' + "".join(
+        f"{side}_{what} = 0.0\n"
+        for side in ("bottom", "top")
+        for what in ("pressure", "permeability", "thickness")
+    )
+    path = tmp_path / "config.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.deprecated_call():
+        assert load_config(path) == validate({})
+    with (
+        pytest.deprecated_call(),
+        pytest.raises(ConfigError, match="fluid.top.permeability is req"),
+    ):
+        validate({"fluid": {"top": "partial"}})
+    with pytest.deprecated_call(), pytest.raises(ConfigError, match='did you mean "drained"'):
+        validate({"fluid": {"top": "draned"}})
 
 
 def test_cross_checks() -> None:
-    with pytest.raises(ConfigError, match="fluid.permeability_floor"):
+    with pytest.raises(ConfigError, match="fluid.permeability_floor = 1e-12: must be <="):
         validate({"fluid": {"permeability_floor": 1e-12, "permeability_cap": 1e-14}})
     validate({"fluid": {"permeability_floor": 1e-16, "permeability_cap": 1e-10}})
     validate({"fluid": {"permeability_floor": 1e-12}})  # cap off
     with pytest.raises(ConfigError, match="run.dt"):
         validate({"run": {"dt": 1.0, "duration": 0.5}})
-    # cross-checks see the merged layers: a later layer can fix an earlier one
+    # checks see the merged layers: a later layer can fix an earlier one
     c = load_config(
-        overrides=["fluid.top=partial", "fluid.top_permeability=1e-16", "fluid.top_thickness=1e-3"]
+        overrides=[
+            "fluid.top.kind=partially_drained",
+            "fluid.top.permeability=1e-16",
+            "fluid.top.thickness=1e-3",
+        ]
     )
-    assert c.fluid.top == "partial"
+    assert c.fluid.top.kind == "partially_drained"
 
 
 def test_all_problems_reported_at_once() -> None:
@@ -465,8 +546,31 @@ _section_names = st.one_of(st.sampled_from(list(SCHEMA)), st.text(max_size=10))
 _field_names = st.one_of(st.sampled_from([k for _, k in _KEYS]), st.text(max_size=10))
 
 
+_SUBTABLES = {
+    "drained": {"pressure": st.floats(-1e9, 1e9)},
+    "undrained": {},
+    "partially_drained": {
+        "permeability": st.floats(1e-20, 1e-6),
+        "thickness": st.floats(1e-6, 1.0),
+        "pressure": st.floats(-1e9, 1e9),
+    },
+}
+
+
+@st.composite
+def _valid_subtable(draw: st.DrawFn) -> dict[str, Any]:
+    kind = draw(st.sampled_from(list(_SUBTABLES)))
+    table: dict[str, Any] = {"kind": kind}
+    for key, values in _SUBTABLES[kind].items():
+        if key != "pressure" or draw(st.booleans()):
+            table[key] = draw(values)
+    return table
+
+
 def _valid_value(section: str, key: str) -> st.SearchStrategy[Any]:
     f = SCHEMA[section][key]
+    if f.type is dict:
+        return _valid_subtable()
     if f.type is bool:
         return st.booleans()
     if f.type is str:
@@ -509,10 +613,6 @@ def _valid_config(draw: st.DrawFn) -> dict[str, Any]:
     for section, key in draw(st.lists(st.sampled_from(_KEYS), max_size=20, unique=True)):
         data.setdefault(section, {})[key] = draw(_valid_value(section, key))
     fluid = data.get("fluid", {})
-    for side in ("bottom", "top"):
-        if fluid.get(side) == "partial":
-            fluid[f"{side}_permeability"] = draw(st.floats(1e-20, 1e-6))
-            fluid[f"{side}_thickness"] = draw(st.floats(1e-6, 1.0))
     if fluid.get("permeability_floor", 0) > 0 and fluid.get("permeability_cap", 0) > 0:
         fluid["permeability_cap"] = max(fluid["permeability_cap"], fluid["permeability_floor"])
     run = data.get("run", {})
@@ -532,6 +632,9 @@ def _assert_config_or_error(data: Any) -> Config | None:
     for section, fields in SCHEMA.items():
         for key, field in fields.items():
             value = config[section][key]
+            if field.type is dict:
+                assert isinstance(value, Section) and value.kind in _SUBTABLES
+                continue
             assert type(value) is field.type
             if field.type is float:
                 assert math.isfinite(value)
@@ -539,20 +642,24 @@ def _assert_config_or_error(data: Any) -> Config | None:
 
 
 _fuzz = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+_old_form = pytest.mark.filterwarnings("ignore::poregrain.config.ConfigDeprecationWarning")
 
 
+@_old_form
 @_fuzz
 @given(st.dictionaries(_section_names, _values, max_size=4))
 def test_fuzz_random_nested_dicts(data: dict[str, Any]) -> None:
     _assert_config_or_error(data)
 
 
+@_old_form
 @_fuzz
 @given(_values)
 def test_fuzz_any_value(data: Any) -> None:
     _assert_config_or_error(data)
 
 
+@_old_form
 @_fuzz
 @given(_schema_shaped())
 def test_fuzz_schema_shaped(data: dict[str, Any]) -> None:
@@ -561,6 +668,7 @@ def test_fuzz_schema_shaped(data: dict[str, Any]) -> None:
         assert validate(tomllib.loads(config.to_toml())) == config
 
 
+@_old_form
 @_fuzz
 @given(_valid_config())
 def test_fuzz_valid_configs_validate_and_round_trip(data: dict[str, Any]) -> None:
@@ -569,9 +677,13 @@ def test_fuzz_valid_configs_validate_and_round_trip(data: dict[str, Any]) -> Non
     assert validate(config.to_dict()) == config
     for section, entries in data.items():
         for key, value in entries.items():
-            assert config[section][key] == value
+            if isinstance(value, dict):  # a sub-table: its defaults filled in
+                assert config[section][key].items() >= value.items()
+            else:
+                assert config[section][key] == value
 
 
+@_old_form
 @_fuzz
 @given(
     st.lists(

@@ -73,8 +73,8 @@ def test_short_coupled_shear_runs(tmp_path, walls):
         overrides=[
             "layer.rows=8",
             "run.duration=0.002",
-            f"fluid.bottom={walls}",
-            f"fluid.top={walls}",
+            f"fluid.bottom.kind={walls}",
+            f"fluid.top.kind={walls}",
             "run.progress=false",
         ],
     )

@@ -78,7 +78,7 @@ def test_grid_names_and_seeds(tmp_path: Path) -> None:
     assert configs[0]["walls"]["shear_velocity"] == 0.5  # from the base file
     assert configs[0]["run"]["duration"] == 0.01  # [set], nested form
     top = spec.config(spec.runs[-1])["fluid"]
-    assert top["top"] == "undrained"
+    assert top["top"]["kind"] == "undrained"  # the old flat key, read with a warning
     # two keys with the same leaf are named in full
     spec = sw.load_sweep({"vary": {"grains.density": [2600.0], "fluid.density": [1000.0]}})
     assert spec.runs[0].name == "grains.density=2600.0_fluid.density=1000.0_r0"

@@ -6,20 +6,11 @@ runner) calls: build the exact objects of the style guide — a layer prepared b
 :class:`poregrain.simulation.Simulation` with an HDF5 writer, a checkpointer and a progress
 bar — run it, and write ``summary.json`` and the figures.
 
-Run folder layout: ``config.toml`` (resolved configuration), ``output.h5`` (time series and
-snapshots, see docs/output.md), ``checkpoints/``, ``summary.json``, ``figures/``.
+Building the objects (:func:`build_model`, :func:`pore_fluid`), the memory check and the run
+itself (:func:`run_case`) are here; the run folder — its layout and safety checks
+(:func:`prepare_run_folder`), the configuration fingerprint that guards a resume, recording
+the summary — is :mod:`poregrain.run_folder` (its names are importable from here too).
 
-Safety (what ``poregrain run`` does, and a Python user can do the same):
-
-* :func:`prepare_run_folder` refuses a non-empty ``--out`` unless ``overwrite`` (which
-  clears it first) or ``resume``; ``--out`` naming a file is refused. :func:`run_case` itself
-  reuses an existing folder (the campaign and the sweeps decide themselves what a folder
-  holds, through :func:`poregrain.campaign.plan_run`).
-* Every checkpoint carries a *fingerprint* of the resolved configuration
-  (:func:`config_fingerprint`: SHA-256 over every key except :data:`RESUMABLE_KEYS`, which
-  may change between the legs of a run); a resume whose configuration differs from the
-  checkpoint's (or from the folder's ``config.toml``) in any other key is refused with a
-  message naming the keys.
 * Resuming a finished run (``summary.json``: ``stop_reason == "stop_time"`` at the
   configured ``run.duration``) does nothing and returns its summary with
   ``already_complete = True``.
@@ -29,43 +20,55 @@ Safety (what ``poregrain run`` does, and a Python user can do the same):
 
 from __future__ import annotations
 
-import hashlib
 import io
 import json
 import math
 import os
-import shutil
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from . import __version__
-from .config import Config, load_config
+from .config import CONSTRUCTORS, Config, build, load_config
 from .errors import ConfigError
-from .grains.hertz_mindlin import HertzMindlin
 from .grains.preparation import prepare_layer
 from .model import Model, time_step
-from .walls.shear_walls import ShearWalls
+from .run_folder import (
+    RESUMABLE_KEYS,
+    RUN_FILES,
+    config_fingerprint,
+    fingerprint_differences,
+    fingerprinted,
+    finished_summary,
+    prepare_run_folder,
+    record_provenance,
+    refuse_differences,
+    resume_point,
+    write_json,
+)
+
+__all__ = [
+    "MAX_STEPS",
+    "RESUMABLE_KEYS",
+    "RUN_FILES",
+    "available_memory",
+    "build_model",
+    "check_memory",
+    "config_fingerprint",
+    "estimate_memory",
+    "fingerprint_differences",
+    "fingerprinted",
+    "pore_fluid",
+    "prepare_run_folder",
+    "run_case",
+    "use_wait_policy",
+]
 
 #: A run of more time steps than this is refused as bad input (a denormal dt_safety, say):
 #: 1e12 steps are years of computing at today's speeds.
 MAX_STEPS = 1e12
-
-RUN_FILES = ("config.toml", "output.h5", "summary.json")
-
-#: Configuration keys left out of the fingerprint: they may change between the legs of one
-#: run (``--resume DIR --set run.duration=...`` extends a run; a requeued job may get
-#: another wall-time limit) without changing the physics or the schedule of the output.
-RESUMABLE_KEYS: tuple[str, ...] = (
-    "run.duration",
-    "run.wall_time_limit",
-    "run.checkpoint_interval",
-    "run.progress",
-    "run.steady_from",
-    "layer.packing_cache",
-)
 
 #: Rough memory of the model per grain [bytes] (state, forces, neighbour pairs, contact
 #: history, preparation), measured ≈ 1.6 kB on a 12x40 layer and rounded up; plus per
@@ -74,132 +77,6 @@ BYTES_PER_GRAIN = 2048
 BYTES_PER_GRAIN_THREAD = 24
 BYTES_PER_FLUID_CELL = 512
 BASE_BYTES = 64 * 2**20
-
-
-def _flatten(config: Any) -> dict[str, Any]:
-    data = config.to_dict() if hasattr(config, "to_dict") else config
-    return {
-        f"{section}.{key}": value
-        for section, values in data.items()
-        if isinstance(values, dict)
-        for key, value in values.items()
-    }
-
-
-def fingerprinted(config: Any) -> dict[str, Any]:
-    """The ``section.key → value`` items of ``config`` that its fingerprint covers."""
-    return {k: v for k, v in sorted(_flatten(config).items()) if k not in RESUMABLE_KEYS}
-
-
-def config_fingerprint(config: Any) -> str:
-    """SHA-256 (hex) of the resolved configuration without :data:`RESUMABLE_KEYS`.
-
-    Args:
-        config: a :class:`poregrain.config.Config` or its ``to_dict()``.
-
-    Example:
-        >>> from poregrain.config import load_config
-        >>> a = load_config(preset="demo")
-        >>> config_fingerprint(a) == config_fingerprint(
-        ...     load_config(preset="demo", overrides=["run.duration=1.0"]))
-        True
-        >>> config_fingerprint(a) == config_fingerprint(
-        ...     load_config(preset="demo", overrides=["walls.normal_stress=1e6"]))
-        False
-    """
-    text = json.dumps(fingerprinted(config), sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-def fingerprint_differences(stored: Any, requested: Any) -> list[str]:
-    """``"key: stored X, requested Y"`` for each fingerprinted key that differs.
-
-    Args:
-        stored, requested: configurations, their ``to_dict()``, or already flat
-            ``{"section.key": value}`` mappings (as kept in a checkpoint).
-    """
-
-    def flat(config: Any) -> dict[str, Any]:
-        if isinstance(config, dict) and all("." in k for k in config):
-            return {k: v for k, v in config.items() if k not in RESUMABLE_KEYS}
-        return fingerprinted(config)
-
-    a, b = flat(stored), flat(requested)
-    return [
-        f"{key}: stored {a.get(key)!r}, requested {b.get(key)!r}"
-        for key in sorted(set(a) | set(b))
-        if a.get(key) != b.get(key)
-    ]
-
-
-def _refuse_differences(diff: list[str], what: str, out: Path) -> None:
-    if diff:
-        shown = "; ".join(diff[:4]) + (f"; and {len(diff) - 4} more" if len(diff) > 4 else "")
-        raise ConfigError(
-            f"cannot resume {out}: the configuration differs from {what} in "
-            f"{len(diff)} key{'s' if len(diff) > 1 else ''} ({shown}); only "
-            f"{', '.join(RESUMABLE_KEYS)} may change on resume",
-            "resume",
-            str(out),
-        )
-
-
-def prepare_run_folder(
-    out: str | os.PathLike, resume: bool = False, overwrite: bool = False
-) -> Path:
-    """Check (and with ``overwrite`` clear) the run folder ``out`` before a run.
-
-    A fresh run needs a missing or empty folder; ``overwrite`` clears a folder that holds a
-    poregrain run (any of ``config.toml``, ``output.h5``, ``summary.json``,
-    ``checkpoints/``) and refuses to clear anything else; ``resume`` needs the folder's
-    ``config.toml``.
-
-    Returns:
-        ``Path(out)``.
-
-    Raises:
-        ConfigError: ``out`` is a file, or is not empty (without ``overwrite``/``resume``),
-            or holds no run to resume or to overwrite.
-    """
-    path = Path(out)
-    if resume and overwrite:
-        raise ConfigError("--resume and --overwrite exclude each other", "overwrite", True)
-    if path.exists() and not path.is_dir():
-        raise ConfigError(f"--out {path} is a file, not a folder", "out", str(path))
-    if resume:
-        if not (path / "config.toml").is_file():
-            raise ConfigError(
-                f"cannot resume {path}: it holds no config.toml (not a run folder)",
-                "resume",
-                str(path),
-            )
-        return path
-    if not path.is_dir():
-        return path
-    entries = sorted(p.name for p in path.iterdir())
-    if not entries:
-        return path
-    shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
-    if not overwrite:
-        raise ConfigError(
-            f"run folder {path} is not empty ({shown}); use --overwrite to replace it, "
-            f"--resume {path} to continue it, or another --out",
-            "out",
-            str(path),
-        )
-    if not any((path / name).exists() for name in (*RUN_FILES, "checkpoints")):
-        raise ConfigError(
-            f"not clearing {path}: it holds files ({shown}) but no poregrain run "
-            "(config.toml, output.h5, summary.json or checkpoints/); choose another --out",
-            "out",
-            str(path),
-        )
-    for entry in path.iterdir():
-        if entry.is_dir() and not entry.is_symlink():
-            shutil.rmtree(entry)
-        else:
-            entry.unlink()
-    return path
 
 
 def available_memory() -> int | None:
@@ -313,39 +190,14 @@ def use_wait_policy(parallel: bool) -> None:
         os.environ["OMP_WAIT_POLICY"] = "ACTIVE"
 
 
-def pore_fluid(section) -> Any:
-    """A :class:`poregrain.fluid.PoreFluid` from the ``[fluid]`` section (None if disabled)."""
+def pore_fluid(section: Mapping[str, Any]) -> Any:
+    """A :class:`poregrain.fluid.PoreFluid` from the ``[fluid]`` table (None if disabled):
+    every keyword of ``PoreFluid`` comes from the key of the same name, the
+    ``[fluid.bottom]``/``[fluid.top]`` sub-tables become boundary-condition objects
+    (:func:`poregrain.config.build`)."""
     if not section["enabled"]:
         return None
-    from .fluid.boundary_conditions import Drained, PartiallyDrained, Undrained
-    from .fluid.pore_fluid import PoreFluid
-
-    def wall(side: str):
-        kind = section[side]
-        if kind == "drained":
-            return Drained(pressure=section[f"{side}_pressure"])
-        if kind == "undrained":
-            return Undrained()
-        return PartiallyDrained(
-            permeability=section[f"{side}_permeability"],
-            thickness=section[f"{side}_thickness"],
-            pressure=section[f"{side}_pressure"],
-        )
-
-    return PoreFluid(
-        compressibility=section["compressibility"],
-        viscosity=section["viscosity"],
-        density=section["density"],
-        permeability_prefactor=section["permeability_prefactor"],
-        grid_spacing=section["grid_spacing"],
-        bottom=wall("bottom"),
-        top=wall("top"),
-        permeability_floor=section["permeability_floor"] or None,
-        permeability_cap=section["permeability_cap"] or None,
-        forcing=section["forcing"],
-        mode=section["mode"],
-        substeps=section["substeps"],
-    )
+    return build(CONSTRUCTORS["fluid"], section)
 
 
 def build_model(
@@ -354,21 +206,17 @@ def build_model(
 ) -> tuple[Model, dict]:
     """Prepare (or load from the cache) the layer and build the model of ``config``.
 
+    The parameter objects are built generically from their tables (``HertzMindlin`` from
+    ``[grains]``, ``ShearWalls`` from ``[walls]``, ``PoreFluid`` from ``[fluid]``: every
+    keyword from the key of the same name, :func:`poregrain.config.build`), so a keyword
+    added to one of those classes with its metadata reaches the object with no edit here.
+
     Returns (model, info) where info holds the preparation report and the time step.
     """
     say = progress or (lambda text: None)
     check_memory(config)
     use_wait_policy(bool(config["run"]["parallel"]))
-    g = config["grains"]
-    contact = HertzMindlin(
-        young_modulus=g["young_modulus"],
-        poisson_ratio=g["poisson_ratio"],
-        friction=g["friction"],
-        damping=g["damping"],
-        damping_mode=g["damping_mode"],
-        density=g["density"],
-        tangential_stiffness=g["tangential_stiffness"],
-    )
+    contact = build(CONSTRUCTORS["grains"], config["grains"])
     lay = config["layer"]
     w = config["walls"]
     t0 = time.perf_counter()
@@ -389,11 +237,7 @@ def build_model(
         cache=lay["packing_cache"] or None,
     )
     report["seconds"] = time.perf_counter() - t0
-    walls = ShearWalls(
-        normal_stress=w["normal_stress"],
-        shear_velocity=w["shear_velocity"],
-        wall_mass=w["wall_mass"] or None,
-    )
+    walls = build(CONSTRUCTORS["walls"], w)
     grav = config["gravity"]
     model = Model(
         state,
@@ -494,8 +338,8 @@ def run_case(
             raise ConfigError(f"cannot resume: {stored} does not exist", "resume", str(out))
         previous = load_config(stored)
         config = previous if config is None else config
-        _refuse_differences(fingerprint_differences(previous, config), stored.name, out)
-        done = _finished_summary(out, config)
+        refuse_differences(fingerprint_differences(previous, config), stored.name, out)
+        done = finished_summary(out, config)
         if done is not None:
             say(
                 f"{out}: the run is already complete (stopped at t = "
@@ -504,7 +348,7 @@ def run_case(
             )
             done["already_complete"] = True
             return done
-        pickup, checkpoint_meta = _resume_point(out, config, say)
+        pickup, checkpoint_meta = resume_point(out, config, say)
     elif config is None:
         raise ConfigError("run_case needs a configuration (or resume=True)", "config", None)
     check_memory(config)
@@ -560,7 +404,7 @@ def run_case(
     try:
         sim.run(pickup=pickup)
     finally:
-        _record_provenance(out / "output.h5", provenance, say)
+        record_provenance(out / "output.h5", provenance, say)
     wall = time.perf_counter() - t0
     ts = read_timeseries(out / "output.h5")
     steady = run["steady_from"] * run["duration"]
@@ -586,61 +430,16 @@ def run_case(
             "provenance": provenance,
         }
     )
-    _write_json(path, summary)
+    write_json(path, summary)
     if figures:
         try:
             from .plot.run import plot_run
 
             summary["figures"] = [str(p) for p in plot_run(out, animation=False)]
-            _write_json(path, summary)
+            write_json(path, summary)
         except Exception as err:  # figures must never lose a finished run
             say(f"warning: figures failed: {err}")
     return summary
-
-
-def _finished_summary(out: Path, config: Config) -> dict | None:
-    """The summary of a run in ``out`` that reached ``config``'s duration, else None."""
-    from .schedules import time_reached
-
-    try:
-        summary = json.loads((out / "summary.json").read_text())
-    except (OSError, ValueError):
-        return None
-    if not isinstance(summary, dict) or summary.get("stop_reason") != "stop_time":
-        return None
-    reached = summary.get("simulated_time")
-    if not isinstance(reached, int | float):
-        return None
-    return summary if time_reached(float(reached), float(config["run"]["duration"])) else None
-
-
-def _resume_point(
-    out: Path, config: Config, say: Callable[[str], None]
-) -> tuple[bool | Path, dict[str, Any]]:
-    """The checkpoint file to resume from (False: none) and its metadata, after checking
-    its configuration fingerprint against ``config``."""
-    from .write.checkpoint import list_checkpoints, load_latest
-
-    directory = out / "checkpoints"
-    if not list_checkpoints(directory):
-        say(f"no checkpoint in {directory}: starting the run from the beginning")
-        return False, {}
-    loaded = load_latest(directory)
-    meta = loaded.payload.get("metadata")
-    meta = dict(meta) if isinstance(meta, dict) else {}
-    meta["operations"] = [op.get("type") for op in loaded.payload["operations"]]
-    if "config_fingerprint" not in meta:
-        say(
-            f"warning: {loaded.path.name} carries no configuration fingerprint (written by an "
-            "older poregrain): its configuration cannot be checked"
-        )
-        return loaded.path, meta
-    if meta["config_fingerprint"] != config_fingerprint(config):
-        diff = fingerprint_differences(dict(meta.get("config") or {}), config)
-        _refuse_differences(
-            diff or ["(fingerprint differs; keys unknown)"], f"checkpoint {loaded.path.name}", out
-        )
-    return loaded.path, meta
 
 
 def _provenance(parallel: bool) -> dict[str, Any]:
@@ -662,40 +461,3 @@ def _warn_thread_change(
             f"{now}: the parallel kernels sum forces per thread block, so the continued run "
             "differs at round-off from an uninterrupted one"
         )
-
-
-def _record_provenance(h5: Path, provenance: dict[str, Any], say: Callable[[str], None]) -> None:
-    """Store ``provenance`` as root attributes of ``h5`` (``provenance``: JSON text, and
-    ``numba_threads``, ``git_describe`` when known)."""
-    if not h5.exists():
-        return
-    try:
-        from .write.hdf5 import _h5py
-
-        with _h5py().File(h5, "a") as f:
-            f.attrs["provenance"] = json.dumps(provenance, sort_keys=True, default=str)
-            if provenance.get("numba_threads") is not None:
-                f.attrs["numba_threads"] = int(provenance["numba_threads"])
-            if provenance.get("git_describe"):
-                f.attrs["git_describe"] = str(provenance["git_describe"])
-    except Exception as err:  # never lose a run over its provenance
-        say(f"warning: could not record provenance in {h5}: {err}")
-
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=_jsonable))
-    os.replace(tmp, path)
-
-
-def _jsonable(obj: Any) -> Any:
-    try:
-        import numpy as np
-
-        if isinstance(obj, np.generic):
-            return obj.item()
-        if isinstance(obj, np.ndarray):
-            return obj.tolist()
-    except ImportError:  # pragma: no cover
-        pass
-    return str(obj)

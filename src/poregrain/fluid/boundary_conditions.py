@@ -11,26 +11,21 @@ thickness ``delta`` [m] into a reservoir held at ``pressure`` ``P_b`` [Pa], with
 
 positive out of the layer. ``Drained`` is the limit ``k_b/δ → ∞`` (``P_wall = P_b``),
 ``Undrained`` the limit ``k_b → 0`` (zero flux, the wall is an impermeable piston).
+
+Each class names its configuration ``kind`` (``[fluid.bottom] kind = "partially_drained"``)
+and declares its keywords once, with unit, doc and range (:func:`poregrain.parameters.parameter`);
+the configuration's ``[fluid.bottom]``/``[fluid.top]`` sub-tables are built from them
+(:data:`BOUNDARY_KINDS`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import ClassVar
 
+from poregrain.parameters import parameter, validate_parameters
 
-def _check_finite(name: str, value: float, unit: str) -> float:
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} = {value}: must be finite [{unit}]")
-    return value
-
-
-def _check_positive(name: str, value: float, unit: str) -> float:
-    value = _check_finite(name, value, unit)
-    if not value > 0.0:
-        raise ValueError(f"{name} = {value:g}: must be > 0 [{unit}]")
-    return value
+_PRESSURE_DOC = "reservoir (excess) pressure P_b beyond the wall"
 
 
 @dataclass(frozen=True)
@@ -44,10 +39,12 @@ class Drained:
     0.0
     """
 
-    pressure: float = 0.0
+    kind: ClassVar[str] = "drained"
+
+    pressure: float = parameter(0.0, unit="Pa", doc=_PRESSURE_DOC)
 
     def __post_init__(self):
-        object.__setattr__(self, "pressure", _check_finite("Drained.pressure", self.pressure, "Pa"))
+        validate_parameters(self, "Drained")
 
 
 @dataclass(frozen=True)
@@ -57,6 +54,8 @@ class Undrained:
     >>> Undrained()
     Undrained()
     """
+
+    kind: ClassVar[str] = "undrained"
 
 
 @dataclass(frozen=True)
@@ -74,24 +73,26 @@ class PartiallyDrained:
     1e-08
     """
 
-    permeability: float
-    thickness: float
-    pressure: float = 0.0
+    kind: ClassVar[str] = "partially_drained"
+
+    permeability: float = parameter(
+        unit="m²",
+        doc="permeability k_b of the boundary layer",
+        minimum=0.0,
+        exclusive_minimum=True,
+        type=float,
+    )
+    thickness: float = parameter(
+        unit="m",
+        doc="thickness δ of the boundary layer",
+        minimum=0.0,
+        exclusive_minimum=True,
+        type=float,
+    )
+    pressure: float = parameter(0.0, unit="Pa", doc=_PRESSURE_DOC)
 
     def __post_init__(self):
-        object.__setattr__(
-            self,
-            "permeability",
-            _check_positive("PartiallyDrained.permeability", self.permeability, "m²"),
-        )
-        object.__setattr__(
-            self,
-            "thickness",
-            _check_positive("PartiallyDrained.thickness", self.thickness, "m"),
-        )
-        object.__setattr__(
-            self, "pressure", _check_finite("PartiallyDrained.pressure", self.pressure, "Pa")
-        )
+        validate_parameters(self, "PartiallyDrained")
 
     def conductance(self, viscosity: float) -> float:
         """Boundary-layer conductance ``k_b/(η δ)`` [m/(Pa s)] for viscosity η [Pa s]."""
@@ -99,3 +100,6 @@ class PartiallyDrained:
 
 
 BoundaryCondition = Drained | Undrained | PartiallyDrained
+
+#: The boundary conditions by configuration ``kind``, in documentation order.
+BOUNDARY_KINDS: dict[str, type] = {c.kind: c for c in (Drained, Undrained, PartiallyDrained)}

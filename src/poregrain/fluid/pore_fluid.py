@@ -14,14 +14,16 @@ Carman–Kozeny permeability of Eq. 24, ``k = k_c (1+2Φ)³/(1−Φ)²``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+from poregrain.errors import ConfigError
 from poregrain.fluid.boundary_conditions import (
     BoundaryCondition,
     Drained,
     PartiallyDrained,
     Undrained,
 )
+from poregrain.parameters import parameter, validate_parameters
 
 FORCINGS = ("porosity_rate", "velocity_divergence")
 MODES = ("coupled", "prescribed")
@@ -71,19 +73,14 @@ def auto_substeps(compressibility: float, grain_density: float, porosity: float,
     return max(1, min(AUTO_SUBSTEPS_MAX, int(AUTO_SUBSTEPS_PHASE / phase)))
 
 
-def _positive(name: str, value, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"fluid.{name} = {value!r}: must be a number > 0 [{unit}]") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"fluid.{name} = {value:g}: must be > 0 [{unit}]")
-    return v
-
-
 @dataclass(frozen=True)
 class PoreFluid:
     """Pore-fluid parameters (validated at construction; SI units).
+
+    Every keyword is declared once below with its unit, doc and range
+    (:func:`poregrain.parameters.parameter`): the constructor checks itself from that, and
+    the configuration's ``[fluid]`` table, ``docs/config.md`` and ``--set fluid.<key>=…`` are
+    built from it (a new keyword with its metadata needs no edit in ``config`` or ``runner``).
 
     Args:
         compressibility: fluid compressibility β [1/Pa], default 4.5e-10 (water).
@@ -92,7 +89,7 @@ class PoreFluid:
             buoyancy; P is the excess over hydrostatic pressure).
         permeability_prefactor: Carman–Kozeny prefactor k_c [m²] of Eq. 24, default 4.6e-11
             (k = 1.97e-10 m² at Φ = 0.2).
-        grid_spacing: target fluid grid spacing [mean grain diameters], default 2.0.
+        grid_spacing: target fluid grid spacing [mean grain diameters], >= 1, default 2.0.
         bottom: boundary condition on the bottom wall row, default ``Drained()``.
         top: boundary condition on the top wall row, default ``Drained()``.
         permeability_floor: lower clip on k [m²], ``None`` = off.
@@ -118,65 +115,83 @@ class PoreFluid:
     >>> PoreFluid(compressibility=-1)
     Traceback (most recent call last):
     ...
-    ValueError: fluid.compressibility = -1: must be > 0 [1/Pa]
+    poregrain.errors.ConfigError: fluid.compressibility = -1: must be > 0 [1/Pa]
     """
 
-    compressibility: float = 4.5e-10
-    viscosity: float = 1e-3
-    density: float = 1000.0
-    permeability_prefactor: float = 4.6e-11
-    grid_spacing: float = 2.0
-    bottom: BoundaryCondition = field(default_factory=Drained)
-    top: BoundaryCondition = field(default_factory=Drained)
-    permeability_floor: float | None = None
-    permeability_cap: float | None = None
-    forcing: str = "velocity_divergence"
-    mode: str = "coupled"
-    substeps: int = 1
+    compressibility: float = parameter(4.5e-10, unit="1/Pa", doc="fluid compressibility β",
+                                       minimum=0.0, exclusive_minimum=True)  # fmt: skip
+    viscosity: float = parameter(1e-3, unit="Pa s", doc="dynamic viscosity η", minimum=0.0,
+                                 exclusive_minimum=True)  # fmt: skip
+    density: float = parameter(1000.0, unit="kg/m³", doc="fluid density ρ_f", minimum=0.0,
+                               exclusive_minimum=True)  # fmt: skip
+    permeability_prefactor: float = parameter(
+        4.6e-11,
+        unit="m²",
+        doc="Carman–Kozeny prefactor k_c (k = 4.2875 k_c at Φ = 0.2)",
+        minimum=0.0,
+        exclusive_minimum=True,
+    )
+    grid_spacing: float = parameter(
+        2.0,
+        unit="mean diameters",
+        doc="fluid grid spacing (at least one grain per cell: the porosity and grain "
+        "velocity of a cell are averages over the grains in it, Eqs. 19–23)",
+        minimum=1.0,
+    )
+    bottom: BoundaryCondition = parameter(
+        default_factory=Drained, doc="bottom boundary condition ([fluid.bottom] sub-table)"
+    )
+    top: BoundaryCondition = parameter(
+        default_factory=Drained, doc="top boundary condition ([fluid.top] sub-table)"
+    )
+    permeability_floor: float | None = parameter(
+        None, unit="m²", doc="lower clip of the permeability", minimum=0.0,
+        exclusive_minimum=True, off=0.0, note="0 = off",
+    )  # fmt: skip
+    permeability_cap: float | None = parameter(
+        None, unit="m²", doc="upper clip of the permeability", minimum=0.0,
+        exclusive_minimum=True, off=0.0, note="0 = off",
+    )  # fmt: skip
+    forcing: str = parameter(
+        "velocity_divergence",
+        doc="source term: ∇·u_s (Eq. 15, conserves fluid mass) or ∂Φ/∂t/(1−Φ) (Eq. 18)",
+        choices=FORCINGS,
+    )
+    mode: str = parameter(
+        "coupled", doc="two-way coupling, or pressure from the grains only", choices=MODES
+    )
+    substeps: int = parameter(
+        1,
+        doc="solve the fluid every k grain steps (1 = every step, the paper's scheme and "
+        "the default the convergence study supports; k > 1 extrapolates the forces "
+        "between solves and shifted mean mu_a by +0.014 +- 0.005 at k = 5 on D12: "
+        "docs/physics.md)",
+        minimum=0,
+        note="0 = automatic from the fluid's stiffness and dt, at most 8",
+    )
 
     def __post_init__(self):
-        for name, unit in (
-            ("compressibility", "1/Pa"),
-            ("viscosity", "Pa s"),
-            ("density", "kg/m³"),
-            ("permeability_prefactor", "m²"),
-            ("grid_spacing", "mean grain diameters"),
-        ):
-            object.__setattr__(self, name, _positive(name, getattr(self, name), unit))
+        validate_parameters(self, "fluid")
         for name in ("bottom", "top"):
             bc = getattr(self, name)
             if not isinstance(bc, Drained | Undrained | PartiallyDrained):
-                raise ValueError(
+                raise ConfigError(
                     f"fluid.{name} = {bc!r}: must be Drained(), Undrained() or "
-                    "PartiallyDrained(permeability, thickness, pressure)"
+                    "PartiallyDrained(permeability, thickness, pressure)",
+                    f"fluid.{name}",
+                    bc,
                 )
-        for name in ("permeability_floor", "permeability_cap"):
-            v = getattr(self, name)
-            if v is not None:
-                object.__setattr__(self, name, _positive(name, v, "m²"))
         if (
             self.permeability_floor is not None
             and self.permeability_cap is not None
             and self.permeability_floor > self.permeability_cap
         ):
-            raise ValueError(
+            raise ConfigError(
                 f"fluid.permeability_floor = {self.permeability_floor:g}: must be <= "
-                f"fluid.permeability_cap = {self.permeability_cap:g} [m²]"
+                f"fluid.permeability_cap = {self.permeability_cap:g} [m²]",
+                "fluid.permeability_floor",
+                self.permeability_floor,
             )
-        if self.forcing not in FORCINGS:
-            raise ValueError(f"fluid.forcing = {self.forcing!r}: must be one of {FORCINGS}")
-        if self.mode not in MODES:
-            raise ValueError(f"fluid.mode = {self.mode!r}: must be one of {MODES}")
-        if (
-            isinstance(self.substeps, bool)
-            or not isinstance(self.substeps, int | float)
-            or self.substeps != int(self.substeps)
-            or self.substeps < 0
-        ):
-            raise ValueError(
-                f"fluid.substeps = {self.substeps!r}: must be an integer >= 1, or 0 = automatic [-]"
-            )
-        object.__setattr__(self, "substeps", int(self.substeps))
 
     def permeability(self, porosity: float) -> float:
         """Carman–Kozeny permeability k(Φ) [m²], Eq. 24, with the floor/cap applied."""

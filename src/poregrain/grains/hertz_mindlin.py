@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from ..checks import require, require_choice
+from ..parameters import parameter, validate_parameters
 
 DAMPING_MODES = {"natural": 0, "literal": 1}
 
@@ -60,29 +60,37 @@ class HertzMindlin:
         1.2857
     """
 
-    young_modulus: float = 8e10
-    poisson_ratio: float = 0.25
-    friction: float = 0.5
-    damping: float = 0.8
-    damping_mode: str = "natural"
-    density: float = 2640.0
-    tangential_stiffness: str = "paper"
+    young_modulus: float = parameter(
+        8e10, unit="Pa", doc="Young's modulus E", minimum=0.0, exclusive_minimum=True
+    )
+    poisson_ratio: float = parameter(
+        0.25,
+        doc="Poisson ratio ν",
+        minimum=-1.0,
+        maximum=0.5,
+        exclusive_minimum=True,
+        exclusive_maximum=True,
+    )
+    friction: float = parameter(0.5, doc="Coulomb friction coefficient μ", minimum=0.0)
+    damping: float = parameter(
+        0.8, doc="normal damping γ of Eq. 4 (units set by damping_mode)", minimum=0.0
+    )
+    damping_mode: str = parameter(
+        "natural",
+        doc='γ in units of √(k_n/m) ("natural") or in 1/s ("literal")',
+        choices=tuple(DAMPING_MODES),
+    )
+    density: float = parameter(
+        2640.0, unit="kg/m³", doc="grain density ρ_s", minimum=0.0, exclusive_minimum=True
+    )
+    tangential_stiffness: str = parameter(
+        "paper",
+        doc='Eq. 7 as printed, k_s/k_n = 2.57 ("paper"), or Mindlin\'s 8G*a, 1.29 ("mindlin")',
+        choices=TANGENTIAL_STIFFNESS,
+    )
 
     def __post_init__(self) -> None:
-        require("grains.young_modulus", self.young_modulus, self.young_modulus > 0, "> 0 [Pa]")
-        require(
-            "grains.poisson_ratio",
-            self.poisson_ratio,
-            -1.0 < self.poisson_ratio < 0.5,
-            "in (-1, 0.5)",
-        )
-        require("grains.friction", self.friction, self.friction >= 0, ">= 0")
-        require("grains.damping", self.damping, self.damping >= 0, ">= 0")
-        require("grains.density", self.density, self.density > 0, "> 0 [kg/m³]")
-        require_choice("grains.damping_mode", self.damping_mode, tuple(DAMPING_MODES))
-        require_choice(
-            "grains.tangential_stiffness", self.tangential_stiffness, TANGENTIAL_STIFFNESS
-        )
+        validate_parameters(self, "grains")
 
     @property
     def normal_prefactor(self) -> float:

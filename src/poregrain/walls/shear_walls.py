@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from ..checks import require, require_choice
+from ..parameters import parameter, validate_parameters
 
 TOP_MODES = {"stress": 0, "fixed": 1, "compact": 2}
 
@@ -27,31 +26,36 @@ class ShearWalls:
             the sedimentation/fluidization tests) or ``"compact"`` (force balance with the
             wall speed capped, used while preparing a packing).
         max_compaction_speed: speed cap of the ``"compact"`` mode [m/s].
+
+    The keywords are declared once below with unit, doc and range; the configuration's
+    ``[walls]`` table is built from those marked as configuration keys (``top`` and
+    ``max_compaction_speed`` are for the preparation and the validation setups only).
     """
 
-    normal_stress: float = 2.4e6
-    shear_velocity: float = 0.76
-    wall_mass: float | None = None
-    top: str = "stress"
-    max_compaction_speed: float = 2.0
+    normal_stress: float = parameter(
+        2.4e6, unit="Pa", doc="normal stress σ_n on the top wall", minimum=0.0
+    )
+    shear_velocity: float = parameter(
+        0.76, unit="m/s", doc="shear velocity V_sh of the top wall along +x"
+    )
+    wall_mass: float | None = parameter(
+        None, unit="kg", doc="top wall mass", minimum=0.0, exclusive_minimum=True, off=0.0,
+        note="0 = mass of its grains",
+    )  # fmt: skip
+    top: str = parameter(
+        "stress", doc="vertical motion of the top wall", choices=tuple(TOP_MODES), config=False
+    )
+    max_compaction_speed: float = parameter(
+        2.0,
+        unit="m/s",
+        doc='speed cap of the "compact" mode',
+        minimum=0.0,
+        exclusive_minimum=True,
+        config=False,
+    )
 
     def __post_init__(self) -> None:
-        require("walls.normal_stress", self.normal_stress, self.normal_stress >= 0, ">= 0 [Pa]")
-        require(
-            "walls.shear_velocity",
-            self.shear_velocity,
-            math.isfinite(self.shear_velocity),
-            "a finite number [m/s]",
-        )
-        if self.wall_mass is not None:
-            require("walls.wall_mass", self.wall_mass, self.wall_mass > 0, "> 0 [kg] or None")
-        require_choice("walls.top", self.top, tuple(TOP_MODES))
-        require(
-            "walls.max_compaction_speed",
-            self.max_compaction_speed,
-            self.max_compaction_speed > 0,
-            "> 0 [m/s]",
-        )
+        validate_parameters(self, "walls")
 
     @property
     def top_code(self) -> int:
