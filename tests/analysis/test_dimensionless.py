@@ -7,6 +7,7 @@ import math
 
 import pytest
 
+from poregrain.analysis import assessment, liquefaction_potential, regime
 from poregrain.analysis import dimensionless as dl
 from poregrain.analysis.dimensionless import (
     assess,
@@ -33,8 +34,8 @@ K_D9 = 4.2875 * 4.6e-15  # Eq. 24 at Phi = 0.2
 
 
 def test_doctests() -> None:
-    result = doctest.testmod(dl)
-    assert result.attempted > 10 and result.failed == 0
+    results = [doctest.testmod(m) for m in (dl, regime, liquefaction_potential, assessment)]
+    assert sum(r.attempted for r in results) > 10 and not any(r.failed for r in results)
 
 
 def test_carman_kozeny_factor_at_table_porosity() -> None:
