@@ -268,22 +268,3 @@ def record_provenance(h5: Path, provenance: dict[str, Any], say: Callable[[str],
                 f.attrs["git_describe"] = str(provenance["git_describe"])
     except Exception as err:  # never lose a run over its provenance
         say(f"warning: could not record provenance in {h5}: {err}")
-
-
-def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=_jsonable))
-    os.replace(tmp, path)
-
-
-def _jsonable(obj: Any) -> Any:
-    try:
-        import numpy as np
-
-        if isinstance(obj, np.generic):
-            return obj.item()
-        if isinstance(obj, np.ndarray):
-            return obj.tolist()
-    except ImportError:  # pragma: no cover
-        pass
-    return str(obj)

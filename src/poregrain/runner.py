@@ -34,6 +34,7 @@ from . import __version__
 from .config import CONSTRUCTORS, Config, build, load_config
 from .errors import ConfigError
 from .grains.preparation import prepare_layer
+from .json_data import write_json
 from .model import Model, time_step
 from .run_folder import (
     RESUMABLE_KEYS,
@@ -46,7 +47,6 @@ from .run_folder import (
     record_provenance,
     refuse_differences,
     resume_point,
-    write_json,
 )
 
 __all__ = [
@@ -430,13 +430,13 @@ def run_case(
             "provenance": provenance,
         }
     )
-    write_json(path, summary)
+    write_json(path, summary, indent=2)
     if figures:
         try:
             from .plot.run import plot_run
 
             summary["figures"] = [str(p) for p in plot_run(out, animation=False)]
-            write_json(path, summary)
+            write_json(path, summary, indent=2)
         except Exception as err:  # figures must never lose a finished run
             say(f"warning: figures failed: {err}")
     return summary
