@@ -11,7 +11,7 @@ from poregrain.config.loading import load_config
 from poregrain.config.presets import list_presets, resolve_preset
 from poregrain.config.schema import SCHEMA, SECTION_DOC, SUBTABLE_KINDS, defaults, subtable_fields
 from poregrain.config.values import toml_table
-from poregrain.parameters import Field, toml_value
+from poregrain.parameters import Field, number_text, toml_value
 
 
 def describe_preset(name: str) -> str:
@@ -40,8 +40,8 @@ def schema_markdown() -> str:
     (``python -m poregrain.config docs/config.md`` refreshes it; a test checks it).
     """
     out: list[str] = []
-    subtables: list[str] = []
     for section, fields in SCHEMA.items():
+        subtables: list[str] = []
         out += [f"### `[{section}]`", "", SECTION_DOC[section], ""]
         out += ["| key | type | default | unit | allowed | doc |", "|---|---|---|---|---|---|"]
         for key, f in fields.items():
@@ -66,34 +66,30 @@ def schema_markdown() -> str:
                 ]
             out.append(_row(row))
         out.append("")
-    if subtables:
-        out += ["### " + ", ".join(f"`[{name}]`" for name in subtables), ""]
-        out += [
-            "A boundary condition of the pore pressure (`poregrain.fluid.boundary_conditions`): "
-            "`kind` picks the class, the other keys are its keywords. Changing `kind` in a "
-            "later layer starts the sub-table afresh.",
-            "",
-            "| key | type | default | unit | allowed | kinds | doc |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for key, (f, kinds) in subtable_fields().items():
-            default = "required" if f.default is None else f"`{toml_value(f.default)}`"
-            used = ", ".join(f'`"{k}"`' for k in kinds) if key != "kind" else "all"
-            out.append(
-                _row(
-                    [
-                        f"`{key}`",
-                        f.type.__name__,
-                        default,
-                        f.unit,
-                        _markdown_allowed(f),
-                        used,
-                        _kind_doc(f) if key == "kind" else f.doc,
-                    ]
-                )  # fmt: skip
-            )
-        out.append("")
+        if subtables:
+            out += _subtables_markdown(subtables)
     return "\n".join(out).rstrip() + "\n"
+
+
+def _subtables_markdown(names: list[str]) -> list[str]:
+    out = ["#### " + ", ".join(f"`[{name}]`" for name in names), ""]
+    out += [
+        "A boundary condition of the pore pressure (`poregrain.fluid.boundary_conditions`): "
+        "`kind` picks the class, the other keys are its keywords. Changing `kind` in a "
+        "later layer starts the sub-table afresh.",
+        "",
+        "| key | type | default | unit | allowed | kinds | doc |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for key, (f, kinds) in subtable_fields().items():
+        default = "required" if f.default is None else f"`{toml_value(f.default)}`"
+        used = ", ".join(f'`"{k}"`' for k in kinds) if key != "kind" else "all"
+        doc = _kind_doc(f) if key == "kind" else f.doc
+        out.append(
+            _row([f"`{key}`", f.type.__name__, default, f.unit, _markdown_allowed(f), used, doc])
+        )
+    out.append("")
+    return out
 
 
 def _kind_doc(f: Field) -> str:
@@ -121,7 +117,7 @@ def _markdown_allowed(f: Field) -> str:
         if f.type is int and not f.bounds():
             text = "any integer"
         if f.off is not None:
-            text += f", or {toml_value(f.off)}"
+            text += f", or {number_text(f.off)}"
     if f.note:
         text += f"; {f.note}"
     return text

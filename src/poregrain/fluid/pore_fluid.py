@@ -139,10 +139,10 @@ class PoreFluid:
         minimum=1.0,
     )
     bottom: BoundaryCondition = parameter(
-        default_factory=Drained, doc="bottom boundary condition ([fluid.bottom] sub-table)"
+        default_factory=Drained, doc="boundary condition on the bottom wall row"
     )
     top: BoundaryCondition = parameter(
-        default_factory=Drained, doc="top boundary condition ([fluid.top] sub-table)"
+        default_factory=Drained, doc="boundary condition on the top wall row"
     )
     permeability_floor: float | None = parameter(
         None, unit="m²", doc="lower clip of the permeability", minimum=0.0,
