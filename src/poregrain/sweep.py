@@ -561,10 +561,9 @@ def _sweep_command(args: argparse.Namespace) -> int:
     print(f"results: {Path(args.out) / SWEEP_FILE}")
     if waiting:
         print(f"unfinished runs (run the same command again to continue): {', '.join(waiting)}")
-    if failed:
-        print(f"failed runs: {', '.join(failed)} (see <run>/run.log)", file=sys.stderr)
-        return 1
-    return 0
+    from poregrain.campaign.cli import exit_status
+
+    return exit_status(failed)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -42,6 +42,7 @@ from poregrain.analysis.dimensionless import (
     assess,
 )
 from poregrain.analysis.table1 import Table1Row, evaluate_table1
+from poregrain.json_data import plain
 
 EXIT_USAGE = 2
 
@@ -67,19 +68,8 @@ class _UsageError(ValueError):
     """Bad command-line input (reported on one line, exit status 2)."""
 
 
-def _jsonable(value: Any) -> Any:
-    """Recursively replace non-finite floats by strings so json.dumps is strict JSON."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    return value
-
-
 def _dump(value: Any) -> str:
-    return json.dumps(_jsonable(value), indent=2, allow_nan=False, ensure_ascii=False)
+    return json.dumps(plain(value, nonfinite="text"), indent=2, allow_nan=False, ensure_ascii=False)
 
 
 def _error(command: str, message: str) -> int:

@@ -27,70 +27,9 @@ and :mod:`poregrain.analysis.assessment` (:func:`assess`); this module gathers t
 
 from __future__ import annotations
 
-from poregrain.analysis.assessment import (
-    Assessment,
-    assess,
-)
-from poregrain.analysis.liquefaction_potential import (
-    critical_delta_porosity,
-    critical_v_sh_drained,
-    critical_v_sh_mixed,
-    drained_pressure,
-    lp_drained,
-    lp_mixed,
-    lp_undrained,
-    mixed_pressure,
-    pressure_profile,
-    undrained_pressure_change,
-)
-from poregrain.analysis.regime import (
-    DEFAULT_LAMBDA,
-    DRAINED,
-    DRAINED_MAX_DEBORAH,
-    GRAIN_DIAMETER,
-    MIXED,
-    REGIME_EQUATIONS,
-    TABLE1_POROSITY,
-    UNDRAINED,
-    UNDRAINED_MIN_DEBORAH,
-    WATER_COMPRESSIBILITY,
-    WATER_VISCOSITY,
-    carman_kozeny,
-    classify_regime,
-    deborah,
-    internal_diffusivity,
-    length_scale,
-    permeability_scale,
-)
+from poregrain.analysis import assessment, liquefaction_potential, regime
+from poregrain.analysis.assessment import *  # noqa: F403
+from poregrain.analysis.liquefaction_potential import *  # noqa: F403
+from poregrain.analysis.regime import *  # noqa: F403
 
-__all__ = [
-    "Assessment",
-    "DEFAULT_LAMBDA",
-    "DRAINED",
-    "DRAINED_MAX_DEBORAH",
-    "GRAIN_DIAMETER",
-    "MIXED",
-    "REGIME_EQUATIONS",
-    "TABLE1_POROSITY",
-    "UNDRAINED",
-    "UNDRAINED_MIN_DEBORAH",
-    "WATER_COMPRESSIBILITY",
-    "WATER_VISCOSITY",
-    "assess",
-    "carman_kozeny",
-    "classify_regime",
-    "critical_delta_porosity",
-    "critical_v_sh_drained",
-    "critical_v_sh_mixed",
-    "deborah",
-    "drained_pressure",
-    "internal_diffusivity",
-    "length_scale",
-    "lp_drained",
-    "lp_mixed",
-    "lp_undrained",
-    "mixed_pressure",
-    "permeability_scale",
-    "pressure_profile",
-    "undrained_pressure_change",
-]
+__all__ = [*regime.__all__, *liquefaction_potential.__all__, *assessment.__all__]

@@ -11,7 +11,15 @@ import sys
 from poregrain.campaign.execute import run_campaign
 from poregrain.campaign.plan import CAMPAIGNS
 
-__all__ = ["add_pool_arguments", "register"]
+__all__ = ["add_pool_arguments", "exit_status", "register"]
+
+
+def exit_status(failed: list[str]) -> int:
+    """1 after naming the failed runs on stderr, else 0 (campaign and sweep commands)."""
+    if failed:
+        print(f"failed runs: {', '.join(failed)} (see <run>/run.log)", file=sys.stderr)
+        return 1
+    return 0
 
 
 def add_pool_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,10 +60,7 @@ def _campaign_command(args: argparse.Namespace) -> int:
     for claim in result["claims"]:
         print(f"{claim['holds']:>13}  {claim['claim']}")
     print(f"report: {result['report']}")
-    if failed:
-        print(f"failed runs: {', '.join(failed)} (see <run>/run.log)", file=sys.stderr)
-        return 1
-    return 0
+    return exit_status(failed)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

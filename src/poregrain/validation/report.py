@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from ..json_data import write_json
 from . import effective_stress, fluidization, sedimentation
-from .common import clean
 
 TESTS = ("effective-stress", "sedimentation", "fluidization")
 PAPER_FIGURES = {
@@ -140,9 +140,7 @@ def write_results(results: dict[str, dict], out: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     for name, res in results.items():
         res["figure_file"] = figure(res, out / f"{name}.png").name
-    path = out / "validation.json"
-    path.write_text(json.dumps(clean(results), indent=1, ensure_ascii=False))
-    return path
+    return write_json(out / "validation.json", results, ensure_ascii=False)
 
 
 def markdown(results: dict[str, Any], figures: str = "figures/validation") -> str:
