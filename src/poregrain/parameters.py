@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -262,9 +263,16 @@ def fields_of(cls: type, config_only: bool = False) -> tuple[Field, ...]:
         cls: a dataclass (or an instance of one).
         config_only: only the fields that are configuration keys.
 
-    The ``default`` is the TOML value: the ``off`` value for a ``None`` default, the field's
-    type name for a sub-table (its default comes from the sub-table's own class).
+    The ``default`` is the TOML value: the ``off`` value for a ``None`` default, and for a
+    keyword made by ``default_factory`` (``type`` is ``dict``: a sub-table, e.g. a boundary
+    condition) the default object itself. Cached per class.
     """
+    every = _fields(cls if isinstance(cls, type) else type(cls))
+    return tuple(f for f in every if f.config) if config_only else every
+
+
+@functools.cache
+def _fields(cls: type) -> tuple[Field, ...]:
     out = []
     for f in dataclasses.fields(cls):
         spec = f.metadata.get(METADATA_KEY)
@@ -285,9 +293,7 @@ def fields_of(cls: type, config_only: bool = False) -> tuple[Field, ...]:
             kind = type(default)
         if kind is float and isinstance(default, int) and not isinstance(default, bool):
             default = float(default)
-        field = Field(f.name, kind, default, **spec)
-        if not config_only or field.config:
-            out.append(field)
+        out.append(Field(f.name, kind, default, **spec))
     return tuple(out)
 
 
