@@ -40,14 +40,8 @@ from typing import Any
 
 import numpy as np
 
+from poregrain.analysis import series as series_ops
 from poregrain.analysis.dimensionless import internal_diffusivity
-from poregrain.analysis.series import (
-    linear_fit,
-    moving_average,
-    pearson,
-    pressure_extremum,
-    runs_of,
-)
 
 __all__ = [
     "EVENT_CRITERION",
@@ -189,7 +183,7 @@ def slope_bracket(x: np.ndarray, y: np.ndarray) -> dict[str, float]:
         >>> out["slope"], out["slope_upper"]
         (2.0, 2.0)
     """
-    out = dict(linear_fit(x, y))
+    out = dict(series_ops.linear_fit(x, y))
     out["slope_upper"] = math.nan
     r = out["r"]
     if math.isfinite(out["slope"]) and math.isfinite(r) and r != 0.0:
@@ -228,7 +222,7 @@ def slopes(
     out: dict[str, Any] = {}
     series = []
     if "pressure_max" in ts and "pressure_min" in ts:
-        series.append(("extremum", pressure_extremum(ts), base / 2.0))
+        series.append(("extremum", series_ops.pressure_extremum(ts), base / 2.0))
     if "pressure_mean" in ts:
         series.append(("mean", np.asarray(ts["pressure_mean"], dtype=float), base / 3.0))
     if "pressure_centre" in ts:
@@ -282,7 +276,7 @@ def window_scan(
         keep = live & np.isfinite(rate)
         fits = slopes(ts, params, rate, keep)
         out["window"].append(float(w))
-        out["r_rate"].append(pearson(p[keep], rate[keep]))
+        out["r_rate"].append(series_ops.pearson(p[keep], rate[keep]))
         out["extremum_ratio"].append(fits.get("extremum", {}).get("ratio", math.nan))
         out["extremum_ratio_upper"].append(fits.get("extremum", {}).get("ratio_upper", math.nan))
         out["mean_ratio"].append(fits.get("mean", {}).get("ratio", math.nan))
@@ -529,12 +523,12 @@ def sustained_events(
     samples = int(round(crit["smooth"] / step)) if math.isfinite(step) and step > 0 else 1
     samples = max(1, samples) | 1  # odd, centred
     live = _live(ts) & np.isfinite(mu)
-    mu_s = moving_average(np.where(live, mu, math.nan), samples)
-    share_s = moving_average(np.where(live, share, math.nan), samples)
+    mu_s = series_ops.moving_average(np.where(live, mu, math.nan), samples)
+    share_s = series_ops.moving_average(np.where(live, share, math.nan), samples)
     low = live & (mu_s <= crit["friction"])
     events: list[dict[str, Any]] = []
     candidates = short = weak = 0
-    for i, j in runs_of(low):
+    for i, j in series_ops.runs_of(low):
         candidates += 1
         rows = j - i + 1
         duration = rows * step
