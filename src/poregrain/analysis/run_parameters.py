@@ -25,6 +25,7 @@ from poregrain.analysis.dimensionless import (
     deborah,
     permeability_scale,
 )
+from poregrain.config import boundary_table
 from poregrain.write.readers import read_metadata
 
 __all__ = ["run_config", "run_parameters", "shearing"]
@@ -56,7 +57,8 @@ def run_parameters(config: Mapping[str, Any], ts: Mapping[str, np.ndarray]) -> d
     fluid = dict(config.get("fluid", {}))
     walls = dict(config.get("walls", {}))
     has_fluid = bool(fluid.get("enabled", False))
-    sides = (fluid.get("bottom"), fluid.get("top"))
+    walls_bc = {side: boundary_table(fluid, side) for side in ("bottom", "top")}
+    sides = tuple(bc["kind"] for bc in walls_bc.values())
     height = np.asarray(ts.get("wall_height", np.full(1, math.nan)), dtype=float)
     phi = np.asarray(ts.get("porosity", np.full(1, math.nan)), dtype=float)
     zeta = float(np.nanmax(height)) / 2.0 if np.isfinite(height).any() else math.nan
@@ -74,8 +76,8 @@ def run_parameters(config: Mapping[str, Any], ts: Mapping[str, np.ndarray]) -> d
             if kind == "undrained":
                 k0 = 0.0
             elif kind != "drained":
-                k_b = float(fluid.get(f"{side}_permeability", math.inf))
-                delta = float(fluid.get(f"{side}_thickness", 0.0)) or None
+                k_b = float(walls_bc[side].get("permeability", math.inf))
+                delta = float(walls_bc[side].get("thickness", 0.0)) or None
                 try:
                     k0 = min(k0, permeability_scale(zeta, k_i, k_b, delta))
                 except ValueError:
