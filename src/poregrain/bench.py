@@ -32,34 +32,33 @@ from numba import njit
 
 from .grains import engine
 from .grains.hertz_mindlin import HertzMindlin
+from .grains.parameters import I_N_BOTTOM, I_N_FREE, I_TOP_MODE, R_LENGTH
 from .grains.preparation import prepare_layer
 from .model import Model
 from .walls.shear_walls import ShearWalls
 
 
 @njit(cache=True)
-def _time_forces(n, pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force, torque):
+def _time_forces(n, pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force):
     for _ in range(n):
-        engine.contact_forces(pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force, torque)
+        engine.contact_forces(pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force)
 
 
 @njit(cache=True)
-def _time_integrate(n, pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip,
-                    wall, dt):  # fmt: skip
+def _time_integrate(n, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall,
+                    dt):  # fmt: skip
     for _ in range(n):
-        engine.integrate(
-            pos, vel, omega, inv_mass, inv_inertia, force, torque, ext, disp, rp, ip, wall, dt
-        )
+        engine.integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt)
 
 
 @njit(cache=True)
-def _time_walls(n, pos, vel, omega, disp, force, torque, rp, ip, wall, dt):
-    nf = ip[1]
-    nb = ip[2]
+def _time_walls(n, pos, vel, omega, disp, force, rp, ip, wall, dt):
+    nf = ip[I_N_FREE]
+    nb = ip[I_N_BOTTOM]
     nn = pos.shape[0]
     for _ in range(n):
-        engine._wall_sums(force, torque, nf, nb, nn, wall)
-        engine._move_walls(pos, vel, omega, disp, rp, ip, wall, dt, nf, nb, nn, rp[4])
+        engine.wall_sums(force, nf, nb, nn, wall)
+        engine.move_walls(pos, vel, omega, disp, rp, ip, wall, dt, nf, nb, nn, rp[R_LENGTH])
 
 
 def _best(fn, repeats: int) -> float:
@@ -109,7 +108,7 @@ def run_bench(
     base.set_state(snap)
     s, p = base.state, base.pairs
     k = max(steps // 4, 100)
-    force, torque = np.zeros_like(base.force), np.zeros_like(base.torque)
+    force = np.zeros_like(base.force)
     args = (
         s.position.copy(),
         s.velocity.copy(),
@@ -123,7 +122,6 @@ def run_bench(
         base.ip,
         dt,
         force,
-        torque,
     )
     _time_forces(1, *args)
     t_forces = _best(lambda: _time_forces(k, *args), repeats) / k
@@ -134,7 +132,6 @@ def run_bench(
         s.omega.copy(),
         base.disp.copy(),
         np.zeros_like(base.force),
-        np.zeros_like(base.torque),
         base.rp,
         base.ip,
         wall,
@@ -144,7 +141,7 @@ def run_bench(
     t_walls = _best(lambda: _time_walls(k, *wargs), repeats) / k
     # (at rest, top wall held: the same arithmetic, and nothing drifts while it is timed)
     ip_fixed = base.ip.copy()
-    ip_fixed[4] = 1
+    ip_fixed[I_TOP_MODE] = 1
     iargs = (
         s.position.copy(),
         np.zeros_like(s.velocity),
@@ -152,7 +149,6 @@ def run_bench(
         s.inv_mass,
         s.inv_inertia,
         np.zeros_like(base.force),
-        np.zeros_like(base.torque),
         base.ext,
         np.zeros_like(base.disp),
         base.rp,

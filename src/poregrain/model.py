@@ -14,10 +14,13 @@ import numpy as np
 
 from .errors import InstabilityError
 from .grains import engine
+from .grains import parameters as gp
 from .grains.hertz_mindlin import HertzMindlin
 from .grains.neighbours import PairList
 from .grains.packing import layer_porosity
 from .state import Box, GrainState
+from .stepping.arrays import GrainArrays, PairArrays, dry_fluid
+from .stepping.execution import Serial, Threads
 from .walls.shear_walls import ShearWalls
 
 #: `Model.max_height` in initial layer heights.
@@ -113,26 +116,19 @@ class Model:
         self.mean_diameter = mean_d
         self.skin = float(skin) if skin is not None else 0.1 * mean_d
         self.pairs = PairList(n, self.skin)
-        self.force = np.zeros((n, 2))
-        self.torque = np.zeros(n)
+        #: contact force and torque of the step (N, 3) [N, N, N m] (scratch, zero between steps)
+        self.force = np.zeros((n, 3))
+        #: fluid force on each grain (N, 2) [N], computed at the end of a step for the next
         self.ext = np.zeros((n, 2))
+        #: displacement since the last neighbour build (N, 2) [m]
         self.disp = np.zeros((n, 2))
-        self.d2buf = np.zeros(n)
-        import numba
-
-        self.block_acc = np.zeros((max(1, numba.get_num_threads()), n, 3))
-        nblocks = self.block_acc.shape[0]
-        self.block_bounds = np.zeros(nblocks + 1, dtype=np.int64)
-        # one-region team kernel (grains/team.py): free-grain ranges, barrier words, slots
-        self.team_bounds = np.zeros(nblocks + 1, dtype=np.int64)
-        self.team_touch = np.zeros((nblocks, 2), dtype=np.int64)
-        self.team_sync = np.zeros(8 * (nblocks + 1), dtype=np.int64)
-        self.team_slots = np.zeros((nblocks, 8))
-        self.use_team = nblocks > 1
+        #: how chunks of steps run (poregrain.stepping.execution): one core or thread blocks
+        self.execution = Threads(n) if self.parallel else Serial()
+        self._dry_fluid = dry_fluid()
         self.info = np.zeros(2, dtype=np.int64)
-        self.wall = np.zeros(10)
-        self.wall[0] = box.y_bottom
-        self.wall[1] = box.y_top
+        self.wall = np.zeros(gp.N_WALL)
+        self.wall[gp.W_Y_BOTTOM] = box.y_bottom
+        self.wall[gp.W_Y_TOP] = box.y_top
         self.steps = 0
         self.fluid = None
         if fluid is not None:
@@ -160,30 +156,32 @@ class Model:
             factor = 1.0 - self.fluid.params.density / s.density
             gx, gy = gx * factor, gy * factor
         r_max = float(s.radius.max())
-        self.rp = np.array(
-            [
-                c.normal_prefactor,
-                c.tangential_prefactor,
-                c.damping,
-                c.friction,
-                self.box.length,
-                self.walls.normal_stress,
-                self.box.area,
-                self.walls.shear_velocity,
-                self.top_wall_mass,
-                gx,
-                gy,
-                self.overlap_limit,
-                (0.5 * self.skin) ** 2,
-                self.box.y_bottom - 2.0 * r_max,
-                2.0 * r_max,
-                self.drag,
-                self.walls.max_compaction_speed,
-            ]
-        )
-        self.ip = np.array(
-            [c.damping_code, s.n_free, s.n_bottom, s.n_top, self.walls.top_code], dtype=np.int64
-        )
+        rp = np.zeros(gp.N_REAL)
+        rp[gp.R_KN] = c.normal_prefactor
+        rp[gp.R_KS] = c.tangential_prefactor
+        rp[gp.R_GAMMA] = c.damping
+        rp[gp.R_MU] = c.friction
+        rp[gp.R_LENGTH] = self.box.length
+        rp[gp.R_SIGMA_N] = self.walls.normal_stress
+        rp[gp.R_WALL_AREA] = self.box.area
+        rp[gp.R_V_SHEAR] = self.walls.shear_velocity
+        rp[gp.R_WALL_MASS] = self.top_wall_mass
+        rp[gp.R_GX] = gx
+        rp[gp.R_GY] = gy
+        rp[gp.R_OVERLAP_LIMIT] = self.overlap_limit
+        rp[gp.R_HALF_SKIN2] = (0.5 * self.skin) ** 2
+        rp[gp.R_Y_LOW] = self.box.y_bottom - 2.0 * r_max
+        rp[gp.R_Y_MARGIN] = 2.0 * r_max
+        rp[gp.R_DRAG] = self.drag
+        rp[gp.R_SPEED_CAP] = self.walls.max_compaction_speed
+        self.rp = rp
+        ip = np.zeros(gp.N_INT, dtype=np.int64)
+        ip[gp.I_DAMPING] = c.damping_code
+        ip[gp.I_N_FREE] = s.n_free
+        ip[gp.I_N_BOTTOM] = s.n_bottom
+        ip[gp.I_N_TOP] = s.n_top
+        ip[gp.I_TOP_MODE] = self.walls.top_code
+        self.ip = ip
         if self.pairs.m:
             self._pair_constants()
 
@@ -222,16 +220,7 @@ class Model:
             c.damping_code,
             p.pconst,
         )
-        # parallel kernels: one force accumulator per thread block, pairs split evenly
-        nblocks = self.block_acc.shape[0]
-        self.block_bounds = np.linspace(0, p.m, nblocks + 1).astype(np.int64)
-        # integrate in block b the free grains that pair block b starts from (grains are
-        # sorted by height, pairs by i): its positions stay in that thread's cache
-        n_free = self.state.n_free
-        starts = p.pair_i[self.block_bounds[1:-1]] if p.m else np.zeros(nblocks - 1, np.int64)
-        tb = np.concatenate(([0], np.minimum(starts, n_free), [n_free]))
-        self.team_bounds = np.maximum.accumulate(tb).astype(np.int64)
-        engine.touched_ranges(p.pair_i, p.pair_j, self.block_bounds, n_free, self.team_touch)
+        self.execution.split(p, self.state.n_free)
 
     # ------------------------------------------------------------------ stepping
     def step(self, dt: float) -> None:
@@ -249,94 +238,54 @@ class Model:
         """
         done = 0
         s = self.state
-        p = self.pairs
+        g = GrainArrays(s.position, s.velocity, s.omega, s.inv_mass, s.inv_inertia, s.radius,
+                        s.volume, self.force, self.ext, self.disp)  # fmt: skip
+        fluid = self.fluid
         while done < n_steps:
             todo = n_steps - done
-            if self.fluid is not None:
-                k = self.fluid.advance(self, todo, dt)
+            p = self.pairs
+            pa = PairArrays(p.pair_i, p.pair_j, p.spring, p.pconst, p.m)
+            if fluid is not None:
+                fl = fluid.before_chunk(self, dt)
             else:
-                args = (
-                    todo,
-                    dt,
-                    s.position,
-                    s.velocity,
-                    s.omega,
-                    s.inv_mass,
-                    s.inv_inertia,
-                    p.pair_i,
-                    p.pair_j,
-                    p.spring,
-                    p.pconst,
-                    p.m,
-                    self.disp,
-                    self.force,
-                    self.torque,
-                    self.ext,
-                    self.rp,
-                    self.ip,
-                    self.wall,
-                    self.info,
-                )
-                if self.parallel and self.team_ready():
-                    k = engine.advance_dry_team(
-                        *args,
-                        self.block_acc,
-                        self.block_bounds,
-                        self.team_bounds,
-                        self.team_touch,
-                        self.team_sync,
-                        self.team_slots,
-                    )
-                    if self.info[0] == engine.TEAM_FAIL:
-                        self._team_failed()
-                elif self.parallel:
-                    k = engine.advance_dry_blocks(
-                        *args, self.block_acc, self.block_bounds, self.d2buf
-                    )
-                else:
-                    k = engine.advance_dry(*args)
+                fl = self._dry_fluid
+            k = self.execution.advance(todo, dt, g, pa, self.rp, self.ip, self.wall, self.info,
+                                       fl, fluid is not None, p)  # fmt: skip
+            if fluid is not None:
+                fluid.after_chunk(self)
             done += k
             self.steps += k
             status = int(self.info[0])
             if status == engine.TEAM_FAIL:
-                continue  # retried with the two-region kernels (use_team is now False)
+                continue  # retried with the two-region driver (use_team is now False)
             if status == engine.REBUILD:
                 self._check_wall(dt)  # (a runaway wall would make the cell grid huge)
                 self._rebuild()
             elif status != engine.OK:
-                self.box.y_top = float(self.wall[1])
+                self.box.y_top = float(self.wall[gp.W_Y_TOP])
                 raise self._diagnose(status, int(self.info[1]), dt)
-        self.box.y_top = float(self.wall[1])
+        self.box.y_top = float(self.wall[gp.W_Y_TOP])
         return done
 
+    @property
+    def use_team(self) -> bool:
+        """Run the one-region team driver when there are threads for it (parallel models)."""
+        return self.execution.use_team
+
+    @use_team.setter
+    def use_team(self, value: bool) -> None:
+        if isinstance(self.execution, Threads):
+            self.execution.use_team = bool(value)
+
     def team_ready(self) -> bool:
-        """True when the one-region team kernels can run: enabled, and Numba has at least as
-        many threads as there are blocks (otherwise the two-region kernels run, which give
-        the same result with any number of threads)."""
-        import numba
-
-        return self.use_team and numba.get_num_threads() >= self.block_acc.shape[0]
-
-    def _team_failed(self) -> None:
-        """The team kernel's blocks did not run concurrently although there were enough
-        threads (the handshake timed out): use the two-region kernels from now on (same
-        results, slower)."""
-        import warnings
-
-        self.use_team = False
-        warnings.warn(
-            f"poregrain: the {self.block_acc.shape[0]} thread blocks of the one-region "
-            "kernel did not run concurrently (the threads did not start within the "
-            "handshake's time); using the two-region parallel kernels instead",
-            RuntimeWarning,
-            stacklevel=3,
-        )
+        """True when a chunk of steps would run on the team driver."""
+        return isinstance(self.execution, Threads) and self.execution.team_ready()
 
     def _check_wall(self, dt: float) -> None:
-        height = float(self.wall[1] - self.wall[0])
+        height = float(self.wall[gp.W_Y_TOP] - self.wall[gp.W_Y_BOTTOM])
         if np.isfinite(height) and height <= self.max_height:
             return
-        self.box.y_top = float(self.wall[1])
+        self.box.y_top = float(self.wall[gp.W_Y_TOP])
         mass = self.top_wall_mass
         raise InstabilityError(
             f"the top wall left the layer (height {height:.4e} m, more than "
@@ -362,8 +311,8 @@ class Model:
             y = self.state.position[index, 1]
             msg = (
                 f"grain {index} left the layer (y = {y:.4e} m, walls at "
-                f"{self.wall[0]:.4e} and {self.wall[1]:.4e} m); likely cause: time step or "
-                f"a too soft contact for the load ({hint})"
+                f"{self.wall[gp.W_Y_BOTTOM]:.4e} and {self.wall[gp.W_Y_TOP]:.4e} m); likely "
+                f"cause: time step or a too soft contact for the load ({hint})"
             )
             return InstabilityError(msg, step=self.steps, grain=index, cause="escape")
         if index >= 0:
@@ -432,7 +381,7 @@ class Model:
         s = self.state
         area = self.box.area
         sigma = self.walls.normal_stress
-        tau = -self.wall[4] / area
+        tau = -self.wall[gp.W_FX_TOP] / area
         pairs, fn, _ = self.contact_forces()
         nf = s.n_free
         if nf:
@@ -447,7 +396,7 @@ class Model:
             "porosity": layer_porosity(s, self.box),
             "wall_height": self.box.height,
             "shear_stress": float(tau),
-            "normal_stress": float(self.wall[5] / area),
+            "normal_stress": float(self.wall[gp.W_FY_TOP] / area),
             "friction": float(tau / sigma) if sigma > 0 else float("nan"),
             "coordination": coord,
             "kinetic_energy": ke,
@@ -524,7 +473,6 @@ class Model:
         self.steps = int(state["steps"])
         self.pairs.set_state(state)
         self.force[:] = 0.0
-        self.torque[:] = 0.0
         self._pair_constants()
         if self.fluid is not None:
             self.fluid.set_state(

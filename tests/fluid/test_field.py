@@ -225,7 +225,7 @@ def test_fluid_step_callable_from_compiled_loop_and_packing():
     from numba import njit
 
     from poregrain.fluid import PartiallyDrained, pack_parameters
-    from poregrain.fluid import kernels as K
+    import reference_kernels as K
 
     @njit
     def engine_loop(n, P, phi, phi_prev, work, ip, rp, pos, vel, radius, volume, n_free,

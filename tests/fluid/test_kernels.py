@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from fluid_lattice import compacted, make_lattice
 
-from poregrain.fluid import kernels as K
+import reference_kernels as K
 
 BETA = 4.5e-10
 ETA = 1e-3

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import poregrain as pg
-from poregrain.fluid import kernels as K
+import reference_kernels as K
 from poregrain.fluid.pore_fluid import (
     AUTO_SUBSTEPS_MAX,
     AUTO_SUBSTEPS_PHASE,
@@ -121,7 +121,7 @@ def test_sub_stepped_kick_response_follows_the_every_step_solve(layer36):
 
 
 def test_node_phase_check_lowers_automatic_substeps(layer36):
-    from poregrain.fluid import kernels as fk
+    import reference_kernels as fk
     from poregrain.fluid.pore_fluid import AUTO_SUBSTEPS_PHASE, fluid_frequency
 
     state, box, _ = layer36

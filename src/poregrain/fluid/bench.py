@@ -1,4 +1,4 @@
-"""Micro-benchmark of `poregrain.fluid.kernels.fluid_step` (for ``poregrain bench``).
+"""Micro-benchmark of `poregrain.fluid.step.fluid_step` (for ``poregrain bench``).
 
 `time_fluid_step` builds a synthetic layer (the jittered square lattice of
 ``tests/fluid/fluid_lattice.py``: free grains between two walls of half grains), packs the
@@ -14,9 +14,10 @@ import time
 import numpy as np
 from numba import njit
 
-from poregrain.fluid import kernels as K
+from poregrain.fluid import layout as K
 from poregrain.fluid.field import pack_parameters
 from poregrain.fluid.pore_fluid import PoreFluid
+from poregrain.fluid.step import fluid_init, fluid_step
 
 
 def synthetic_layer(n_free=1680, nx=12, ny=35, seed=0):
@@ -47,16 +48,16 @@ def synthetic_layer(n_free=1680, nx=12, ny=35, seed=0):
 
 
 @njit(cache=True)
-def _loop(n, P, phi, phi_prev, work, ip, rp, pos_a, pos_b, vel, ref, held, radius, volume,
-          n_free, n_bottom, Lx, yb, yt_a, yt_b, h, dt, force):  # fmt: skip
+def _loop(n, fl, pos_a, pos_b, vel, radius, volume, n_free, n_bottom, Lx, yb, yt_a, yt_b, dt,
+          force):  # fmt: skip
     fb = 0.0
     for s in range(n):
         if s % 2 == 0:
-            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos_a, vel, ref, held, radius,
-                                  volume, n_free, n_bottom, Lx, yb, yt_a, h, dt, force)  # fmt: skip
+            fb, ft = fluid_step(fl, pos_a, vel, radius, volume, n_free, n_bottom, Lx, yb, yt_a, dt,
+                                force)  # fmt: skip
         else:
-            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos_b, vel, ref, held, radius,
-                                  volume, n_free, n_bottom, Lx, yb, yt_b, h, dt, force)  # fmt: skip
+            fb, ft = fluid_step(fl, pos_b, vel, radius, volume, n_free, n_bottom, Lx, yb, yt_b, dt,
+                                force)  # fmt: skip
     return fb
 
 
@@ -80,13 +81,14 @@ def time_fluid_step(n_free=1680, nx=12, ny=35, repeats=7, calls=2000, fluid=None
     phi = np.ones((ny, nx))
     phi_prev = np.ones((ny, nx))
     work = np.zeros(K.work_size(nx, ny))
+    clock = np.zeros(K.N_CLOCK)
     force = np.zeros_like(pos_a)
-    K.fluid_init(P, phi, phi_prev, work, ip, rp, pos_a, lay["radius"], lay["n_free"],
-                 lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a)  # fmt: skip
-    args = (P, phi, phi_prev, work, ip, rp, pos_a, pos_b, lay["vel"], pos_a.copy(),
-            np.zeros((2, len(pos_a), 2)), lay["radius"], lay["volume"], lay["n_free"],
-            lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a, yt_b, lay["thickness"], 1e-7,
-            force)  # fmt: skip
+    fluid_init(P, phi, phi_prev, clock, work, ip, rp, pos_a, lay["radius"], lay["n_free"],
+               lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a)  # fmt: skip
+    fl = K.FluidArrays(P, phi, phi_prev, clock, work, ip, rp, pos_a.copy(),
+                       np.zeros((2, len(pos_a), 2)), lay["thickness"])  # fmt: skip
+    args = (fl, pos_a, pos_b, lay["vel"], lay["radius"], lay["volume"], lay["n_free"],
+            lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a, yt_b, 1e-7, force)  # fmt: skip
     _loop(2, *args)
     best = np.inf
     for _ in range(repeats):

@@ -1,9 +1,11 @@
 """`FluidField`: the orchestration layer of the pore fluid (arrays, packing, calls).
 
 It owns the fluid state — pressure P (ny, nx) [Pa], porosity Φ (ny, nx) [-], Φ at the last
-solve, and the kernel work array — packs a `PoreFluid` into the ``iparams``/``rparams``
-arrays of `poregrain.fluid.kernels`, and calls `fluid_init` / `fluid_step`. The grain engine
-calls `fluid_step` itself from its compiled loop with the tuple `FluidField.arrays()` returns.
+solve, the clock, the cached ∇P/(1−Φ), the reference positions and held forces of the
+sub-steps — and the scratch of a solve (:mod:`poregrain.fluid.layout`); packs a `PoreFluid`
+into the ``iparams``/``rparams`` arrays, and calls `fluid_init` / `fluid_step`
+(:mod:`poregrain.fluid.step`). The drivers of :mod:`poregrain.stepping` call `fluid_step`
+from their compiled loops with the `FluidArrays` that `FluidField.arrays` returns.
 """
 
 from __future__ import annotations
@@ -12,9 +14,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from poregrain.fluid import kernels as K
+from poregrain.fluid import layout as K
 from poregrain.fluid.boundary_conditions import Drained, PartiallyDrained, Undrained
 from poregrain.fluid.pore_fluid import PoreFluid
+from poregrain.fluid.step import fluid_init, fluid_step, refresh_gradient
 
 
 def _bc_code(bc, viscosity: float) -> tuple[int, float, float]:
@@ -34,10 +37,11 @@ def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.
     iparams: [nx, ny, bc_bottom, bc_top, forcing, mode, substeps, hold, use_floor, use_cap]
     (codes ``kernels.BC_*``, ``FORCING_*``, ``MODE_*``; hold = 0).
     rparams: [β [1/Pa], η [Pa s], k_c [m²], k_floor [m²], k_cap [m²], P_b bottom [Pa],
-    k_b/(ηδ) bottom [m/(Pa s)], P_b top [Pa], k_b/(ηδ) top [m/(Pa s)]].
+    k_b/(ηδ) bottom [m/(Pa s)], P_b top [Pa], k_b/(ηδ) top [m/(Pa s)]], then the `PoreFluid`
+    fields declared ``metadata={"kernel": True}`` (``layout.KERNEL_FIELDS``; None → NaN).
     """
     ip = np.zeros(K.N_IPARAMS, dtype=np.int64)
-    rp = np.zeros(K.N_RPARAMS, dtype=np.float64)
+    rp = np.zeros(K.N_REAL, dtype=np.float64)
     bcb, pbb, cb = _bc_code(fluid.bottom, fluid.viscosity)
     bct, pbt, ct = _bc_code(fluid.top, fluid.viscosity)
     ip[K.IP_NX] = nx
@@ -63,6 +67,9 @@ def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.
     rp[K.RP_COND_BOTTOM] = cb
     rp[K.RP_PB_TOP] = pbt
     rp[K.RP_COND_TOP] = ct
+    for name in K.KERNEL_FIELDS:  # the fields declared kernel-visible, in their slots
+        value = getattr(fluid, name)
+        rp[K.real_slot(name)] = np.nan if value is None else float(value)
     return ip, rp
 
 
@@ -106,6 +113,9 @@ class FluidField:
         self.pressure = np.zeros(shape)
         self.porosity = np.ones(shape)
         self.porosity_prev = np.ones(shape)
+        #: the fluid's scalar state (``layout.C_*``: sub-step clock, solves, wall forces)
+        self.clock = np.zeros(K.N_CLOCK)
+        #: node blocks (the cached ∇P/(1−Φ) and solid fraction: state) and solve scratch
         self.work = np.zeros(K.work_size(self.nx, self.ny))
         #: grain positions at the last solve (N, 2) [m]: with sub-steps, u_s is the mean
         #: velocity since then (set by `initialize`)
@@ -138,16 +148,11 @@ class FluidField:
         return np.linspace(yb, yt, self.ny)
 
     # ---------------------------------------------------------------- kernel interface
-    def arrays(self) -> tuple:
-        """(P, phi, phi_prev, work, iparams, rparams): the first six `fluid_step` arguments."""
-        return (
-            self.pressure,
-            self.porosity,
-            self.porosity_prev,
-            self.work,
-            self.iparams,
-            self.rparams,
-        )
+    def arrays(self, thickness: float = 0.0) -> K.FluidArrays:
+        """The `FluidArrays` the drivers and `fluid_step` read (h = ``thickness`` [m])."""
+        return K.FluidArrays(self.pressure, self.porosity, self.porosity_prev, self.clock,
+                             self.work, self.iparams, self.rparams, self.reference, self.held,
+                             float(thickness))  # fmt: skip
 
     def initialize(self, position, radius, n_free, n_bottom, y_bottom=None, y_top=None):
         """Compute Φ from the grains and set Φ_prev = Φ (calls `kernels.fluid_init`); the
@@ -158,8 +163,14 @@ class FluidField:
             self.y_bottom = float(y_bottom)
         if y_top is not None:
             self.y_top = float(y_top)
-        K.fluid_init(
-            *self.arrays(),
+        fluid_init(
+            self.pressure,
+            self.porosity,
+            self.porosity_prev,
+            self.clock,
+            self.work,
+            self.iparams,
+            self.rparams,
             np.ascontiguousarray(position, dtype=np.float64),
             np.ascontiguousarray(radius, dtype=np.float64),
             int(n_free),
@@ -207,28 +218,10 @@ class FluidField:
         if prescribed and ip[K.IP_MODE] != K.MODE_PRESCRIBED:
             ip = ip.copy()
             ip[K.IP_MODE] = K.MODE_PRESCRIBED
-        fb, ft = K.fluid_step(
-            self.pressure,
-            self.porosity,
-            self.porosity_prev,
-            self.work,
-            ip,
-            self.rparams,
-            position,
-            velocity,
-            self._reference_for(position),
-            self.held,
-            radius,
-            volume,
-            int(n_free),
-            int(n_bottom),
-            self.Lx,
-            self.y_bottom,
-            self.y_top,
-            float(thickness),
-            float(dt),
-            force_out,
-        )
+        self._reference_for(position)
+        arrays = self.arrays(thickness)._replace(fip=ip)
+        fb, ft = fluid_step(arrays, position, velocity, radius, volume, int(n_free), int(n_bottom),
+                            self.Lx, self.y_bottom, self.y_top, float(dt), force_out)  # fmt: skip
         return force_out, fb, ft
 
     def _reference_for(self, position) -> np.ndarray:
@@ -252,7 +245,7 @@ class FluidField:
     def hold_pressure(self, hold: bool = True):
         """Hold the current P fixed (True) or solve Eq. 15 again (False)."""
         self.iparams[K.IP_HOLD] = 1 if hold else 0
-        K._refresh_gradient(
+        refresh_gradient(
             self.pressure, self.work, self.nx, self.ny, self.Lx, self.y_bottom, self.y_top
         )
 
@@ -272,16 +265,23 @@ class FluidField:
             "pressure_min": float(P.min()),
             "pressure_max": float(P.max()),
             "porosity_mean": float((w[:, None] * self.porosity).sum() / (self.nx * (self.ny - 1))),
-            "porosity_rate_mean": float(self.work[K.W_MEAN_DPHIDT]),
+            "porosity_rate_mean": float(self.clock[K.C_MEAN_DPHIDT]),
         }
 
+    def _state_blocks(self) -> np.ndarray:
+        """View (3, ny·nx) of the work array's state blocks (``layout.STATE_BLOCKS``)."""
+        n = self.nx * self.ny
+        return np.stack([self.work[k * n : (k + 1) * n] for k in K.STATE_BLOCKS])
+
     def get_state(self) -> dict:
-        """Copies of everything a bit-identical restart needs."""
+        """Copies of the fluid's state (not the scratch of a solve): everything a
+        bit-identical restart needs."""
         return {
             "pressure": self.pressure.copy(),
             "porosity": self.porosity.copy(),
             "porosity_prev": self.porosity_prev.copy(),
-            "work": self.work.copy(),
+            "clock": self.clock.copy(),
+            "blocks": self._state_blocks(),
             "reference": self.reference.copy(),
             "held": self.held.copy(),
             "iparams": self.iparams.copy(),
@@ -290,18 +290,34 @@ class FluidField:
         }
 
     def set_state(self, state: dict):
-        """Restore from `get_state` (in place: arrays handed out by `arrays` stay valid)."""
+        """Restore from `get_state` (in place: arrays handed out by `arrays` stay valid).
+        Also reads states written before 2026-12-16, whose ``work`` array held the clock
+        (its first `N_CLOCK` entries) before the node blocks."""
+        state = dict(state)
+        if "clock" not in state and "work" in state:  # the old layout: convert
+            old = np.asarray(state["work"])
+            n = self.nx * self.ny
+            state["clock"] = old[: K.N_CLOCK]
+            state["blocks"] = np.stack(
+                [old[K.N_CLOCK + k * n : K.N_CLOCK + (k + 1) * n] for k in K.STATE_BLOCKS]
+            )
         for name, arr in (
             ("pressure", self.pressure),
             ("porosity", self.porosity),
             ("porosity_prev", self.porosity_prev),
-            ("work", self.work),
+            ("clock", self.clock),
             ("iparams", self.iparams),
         ):
             src = np.asarray(state[name])
             if src.shape != arr.shape:
                 raise ValueError(f"FluidField.set_state: {name} shape {src.shape} != {arr.shape}")
             arr[...] = src
+        blocks = np.asarray(state["blocks"])
+        n = self.nx * self.ny
+        if blocks.shape != (len(K.STATE_BLOCKS), n):
+            raise ValueError(f"FluidField.set_state: blocks shape {blocks.shape}")
+        for row, k in enumerate(K.STATE_BLOCKS):
+            self.work[k * n : (k + 1) * n] = blocks[row]
         if "reference" in state:  # (absent in states written before sub-stepping used it)
             self.reference = np.array(state["reference"], dtype=np.float64, order="C")
         if "held" in state:  # (absent in states written before the forces were extrapolated)

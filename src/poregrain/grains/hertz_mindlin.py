@@ -131,7 +131,8 @@ def hertz_mindlin(dx, dy, r2, dvx, dvy, spin, spring, rs, kn, ks, c, mu, mode, d
     from :func:`pair_coefficients`, μ, damping mode, dt [s].
 
     Returns (F_x, F_y on i [N], F_t [N] (torques are R_i F_t and R_j F_t), new Δs [m],
-    overlap ξ [m]).
+    overlap ξ [m], F_n [N]). With ``dt = 0`` the spring keeps its value (the forces of the
+    current state, `poregrain.grains.engine.pair_forces`).
     """
     r = math.sqrt(r2)
     inv = 1.0 / r
@@ -158,4 +159,4 @@ def hertz_mindlin(dx, dy, r2, dvx, dvy, spin, spring, rs, kn, ks, c, mu, mode, d
         ft = -limit
         s = limit / k
     # force on i: -F_n n + F_t t with t = (-n_y, n_x)
-    return -fn * nx - ft * ny, -fn * ny + ft * nx, ft, s, overlap
+    return -fn * nx - ft * ny, -fn * ny + ft * nx, ft, s, overlap, fn

@@ -1,4 +1,5 @@
-"""A team of threads inside one parallel region: atomics, a spin barrier and a safe join.
+"""A team of threads inside one parallel region: atomics, a spin barrier and a safe join
+(used by :mod:`poregrain.stepping.team`).
 
 Numba's ``prange`` starts a parallel region per loop; a multi-threaded step built from two
 regions pays two start-ups and two thread hand-offs (measured ≈ 1.8 µs each here, plus the

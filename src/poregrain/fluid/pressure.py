@@ -1,0 +1,396 @@
+"""The pressure solve of the pore fluid: ∇·u_s on the staggered grid, Φ and the forcing on the
+nodes, Carman–Kozeny k(Φ), the implicit x then y sweeps of Eq. 15/18 (ADI, backward Euler,
+cyclic in x) and g = ∇P/(1−Φ); `fluid_grid` runs them for one solve."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .laws import _permeability, clip, harmonic_mean, log1p_series
+from .layout import (
+    B_CYC,
+    B_DLOG,
+    B_ELIM,
+    B_GX,
+    B_GY,
+    B_PERM,
+    B_SOLID,
+    B_TX,
+    B_TY,
+    BC_DRAINED,
+    BC_PARTIAL,
+    C_FORCE_BOTTOM,
+    C_FORCE_TOP,
+    C_MEAN_DPHIDT,
+    C_N_SOLVES,
+    C_RATE_BOTTOM,
+    C_RATE_TOP,
+    FASTMATH,
+    FORCING_POROSITY_RATE,
+    IP_BC_BOTTOM,
+    IP_BC_TOP,
+    IP_FORCING,
+    IP_HOLD,
+    IP_MODE,
+    IP_NX,
+    IP_NY,
+    IP_SUBSTEPS,
+    IP_USE_CAP,
+    IP_USE_FLOOR,
+    LOG1P_SERIES_MAX,
+    MODE_PRESCRIBED,
+    PHI_MAX,
+    PHI_MIN,
+    RP_BETA,
+    RP_COND_BOTTOM,
+    RP_COND_TOP,
+    RP_ETA,
+    RP_K_CAP,
+    RP_K_FLOOR,
+    RP_KC,
+    RP_PB_BOTTOM,
+    RP_PB_TOP,
+    _flat_block,
+    _line_block,
+    _velocity_blocks,
+    needs_velocity,
+)
+from .transfer import wall_fluid_forces
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def staggered_divergence(div, ux, uy, v_bottom, v_top, nx, ny, dx, dy):
+    """∇·u_s [1/s] on the (flat, ny·nx) porosity nodes from the sums of `deposit_grains`.
+
+    First the padded rows are folded back as odd mirror images across the wall lines (weight
+    w beyond a wall line adds w·(2 v_wall − u) to the first staggered row inside), then
+    u = Σ s A u / Σ s A (0 where no grain contributes), then the divergence as in
+    `velocity_divergence` (wall rows: (u_y(1/2) − v_wall)/(dy/2)). On exit the even entries
+    of ``ux``/``uy`` hold the velocities.
+    """
+    # mirror images: padded row 0 (i = −1) onto row 1 (i = 0); padded row ny onto ny − 1
+    lo = 2 * nx
+    hi = 2 * (ny - 1) * nx
+    top = 2 * ny * nx
+    for j in range(nx):
+        w = uy[2 * j + 1]
+        uy[lo + 2 * j] += 2.0 * v_bottom * w - uy[2 * j]
+        uy[lo + 2 * j + 1] += w
+        w = uy[top + 2 * j + 1]
+        uy[hi + 2 * j] += 2.0 * v_top * w - uy[top + 2 * j]
+        uy[hi + 2 * j + 1] += w
+    for k in range(nx * ny):
+        d = ux[2 * k + 1]
+        ux[2 * k] = ux[2 * k] / d if d > 0.0 else 0.0
+    for k in range(nx, nx * ny):
+        d = uy[2 * k + 1]
+        uy[2 * k] = uy[2 * k] / d if d > 0.0 else 0.0
+    idx = 1.0 / dx
+    idy = 1.0 / dy
+    ihy = 2.0 / dy
+    for i in range(ny):
+        o = i * nx
+        for j in range(nx):
+            jm = j - 1 if j > 0 else nx - 1
+            d = (ux[2 * (o + j)] - ux[2 * (o + jm)]) * idx
+            up = uy[2 * (o + nx + j)]  # u_y at i + 1/2 (padded row i + 1)
+            dn = uy[2 * (o + j)]  # u_y at i − 1/2 (padded row i)
+            if i == 0:
+                d += (up - v_bottom) * ihy
+            elif i == ny - 1:
+                d += (v_top - dn) * ihy
+            else:
+                d += (up - dn) * idy
+            div[o + j] = d
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def update_nodes(phi, phi_prev, solid, P, div, dlog, perm, wall_b, wall_t, nx, ny, dx, dy,
+                 dt_f, solve, forcing, beta, kc, use_floor, k_floor, use_cap, k_cap):  # fmt: skip
+    """One fused pass over the (flat, ny·nx) nodes after the deposit; returns Σ_n w_n (Φ_n −
+    Φ_prev,n) (w = 1 inside, 1/2 on the wall rows).
+
+    On entry ``solid`` holds the free-grain solid area and ``wall_b``/``wall_t`` the wall
+    half-grain areas. Writes Φ (Eq. 20, clipped to [PHI_MIN, PHI_MAX]), the free-grain solid
+    fraction ``solid`` (clipped to >= 1 − PHI_MAX), and — if ``solve`` — adds the forcing
+    increment to P and writes k(Φ) (Eq. 24) into ``perm``; then ``phi_prev = phi``.
+
+    Forcing: porosity_rate (Eq. 18), ``ΔP = −(1/β)[ln(Φ/(1−Φ)) − ln(Φ_prev/(1−Φ_prev))]``
+    evaluated as ln(1+u), u = (Φ − Φ_prev)/(Φ_prev (1−Φ)) (`log1p_series` for |u| <
+    `LOG1P_SERIES_MAX`, else ``log1p``): exactly 0 where Φ = Φ_prev, accurate also where the
+    odds ratio rounds to 1, and a closed porosity cycle returns P; velocity_divergence (Eq. 15),
+    ``ΔP = −Δt ∇·u_s/(βΦ)`` with ``div`` = ∇·u_s. ``dlog`` is scratch (ny·nx).
+    """
+    n = nx * ny
+    inv_area = 1.0 / (dx * dy)
+    inv_half = 2.0 * inv_area
+    lo = PHI_MIN
+    hi = PHI_MAX
+    s_lo = 1.0 - PHI_MAX
+    # wall rows: free-grain and wall half-grain areas over the half control area
+    for j in range(nx):
+        free = solid[j] * inv_half
+        solid[j] = free
+        phi[j] = 1.0 - (free + wall_b[j] * inv_half)
+        k = n - nx + j
+        free = solid[k] * inv_half
+        solid[k] = free
+        phi[k] = 1.0 - (free + wall_t[j] * inv_half)
+    for k in range(nx, n - nx):
+        free = solid[k] * inv_area
+        solid[k] = free
+        phi[k] = 1.0 - free
+    acc_wall = 0.0
+    acc = 0.0
+    for k in range(n):
+        f = clip(phi[k], lo, hi)
+        phi[k] = f
+        solid[k] = clip(solid[k], s_lo, 1.0)
+        d = f - phi_prev[k]
+        if k < nx or k >= n - nx:
+            acc_wall += d
+        else:
+            acc += d
+    if solve:
+        if forcing == FORCING_POROSITY_RATE:
+            n_big = 0
+            for k in range(n):
+                p1 = phi[k]
+                p0 = phi_prev[k]
+                u = (p1 - p0) / (p0 * (1.0 - p1))
+                dlog[k] = log1p_series(u)
+                n_big += abs(u) >= LOG1P_SERIES_MAX
+            if n_big > 0:
+                for k in range(n):
+                    p1 = phi[k]
+                    p0 = phi_prev[k]
+                    u = (p1 - p0) / (p0 * (1.0 - p1))
+                    if abs(u) >= LOG1P_SERIES_MAX:
+                        dlog[k] = np.log1p(u)
+            inv_beta = 1.0 / beta
+            for k in range(n):
+                P[k] -= dlog[k] * inv_beta
+        else:
+            for k in range(n):
+                P[k] -= dt_f * div[k] / (beta * phi[k])
+        for k in range(n):
+            perm[k] = _permeability(phi[k], kc, use_floor, k_floor, use_cap, k_cap)
+    for k in range(n):
+        phi_prev[k] = phi[k]
+    return acc + 0.5 * acc_wall
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def face_transmissibilities(tx, ty, perm, nx, ny, dt, dx, dy, eta):
+    """Face transmissibilities × Δt [m³/Pa] of the finite-volume Eq. 15 (flat ny·nx arrays).
+
+    ``tx[i·nx + j]`` for the face (i, j)→(i, j+1) (periodic), ``Δt k_f h_i/(η dx)`` with
+    h_i = dy inside and dy/2 on the wall rows; ``ty[i·nx + j]`` for (i, j)→(i+1, j)
+    (i < ny−1), ``Δt k_f dx/(η dy)``; k_f is the harmonic mean of the two node values.
+    """
+    gx_in = dt * dy / (dx * eta)
+    for i in range(ny):
+        g = gx_in if (i > 0 and i < ny - 1) else 0.5 * gx_in
+        o = i * nx
+        for j in range(nx - 1):
+            tx[o + j] = g * harmonic_mean(perm[o + j], perm[o + j + 1])
+        tx[o + nx - 1] = g * harmonic_mean(perm[o + nx - 1], perm[o])
+    gy = dt * dx / (dy * eta)
+    for k in range(nx * (ny - 1)):
+        ty[k] = gy * harmonic_mean(perm[k], perm[k + nx])
+    for k in range(nx * (ny - 1), nx * ny):
+        ty[k] = 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def adi_sweeps(P, phi, tx, ty, e, z, sc, b0, nx, ny, dx, dy, dt, beta, bc_bottom, p_bottom,
+               cond_bottom, bc_top, p_top, cond_top):  # fmt: skip
+    """Backward-Euler x-sweep (periodic) then y-sweep of Eq. 15's diffusion on flat (ny·nx)
+    arrays, in place in P, with `face_transmissibilities` ``tx``, ``ty`` (see
+    `implicit_diffusion` for the scheme and the boundary rows).
+
+    All lines of a sweep are eliminated together (Thomas' algorithm across the lines; the
+    x-lines by Sherman–Morrison for the periodic corner), so the divisions of one line do not
+    wait on each other. ``e``, ``z`` (ny·nx), ``sc``, ``b0`` (ny) are scratch.
+    """
+    n = nx * ny
+    # storage factor β dx h_i per row
+    for i in range(ny):
+        sc[i] = beta * dx * (dy if (i > 0 and i < ny - 1) else 0.5 * dy)
+    if bc_bottom == BC_DRAINED:
+        for j in range(nx):
+            P[j] = p_bottom
+    if bc_top == BC_DRAINED:
+        for j in range(nx):
+            P[n - nx + j] = p_top
+    i_lo = 1 if bc_bottom == BC_DRAINED else 0
+    i_hi = ny - 1 if bc_top == BC_DRAINED else ny  # exclusive
+    # ---- x-sweep (periodic; cyclic tridiagonal by Sherman–Morrison, NR's ``cyclic``) ----
+    # row i: a_j = −t_{j−1}, c_j = −t_j, b_j = s_j + t_{j−1} + t_j; γ = −b_0,
+    # modified b_0' = 2 b_0, b_{n−1}' = b_{n−1} + t_{n−1}²/b_0, u = (γ, 0, .., −t_{n−1}).
+    # Elimination factor e_j = t_j / (pivot_j); back substitution x_j += e_j x_{j+1}.
+    if nx >= 3:
+        for i in range(i_lo, i_hi):
+            k = i * nx
+            tl = tx[k + nx - 1]
+            s = sc[i] * phi[k]
+            b = s + tl + tx[k]
+            b0[i] = b
+            inv = 1.0 / (2.0 * b)
+            P[k] = s * P[k] * inv
+            z[k] = -b * inv
+            e[k] = tx[k] * inv
+        for j in range(1, nx - 1):
+            for i in range(i_lo, i_hi):
+                k = i * nx + j
+                tl = tx[k - 1]
+                tj = tx[k]
+                s = sc[i] * phi[k]
+                inv = 1.0 / (s + tl + tj - tl * e[k - 1])
+                P[k] = (s * P[k] + tl * P[k - 1]) * inv
+                z[k] = tl * z[k - 1] * inv
+                e[k] = tj * inv
+        for i in range(i_lo, i_hi):
+            k = i * nx + nx - 1
+            tl = tx[k - 1]
+            tj = tx[k]
+            s = sc[i] * phi[k]
+            inv = 1.0 / (s + tl + tj + tj * tj / b0[i] - tl * e[k - 1])
+            P[k] = (s * P[k] + tl * P[k - 1]) * inv
+            z[k] = (tl * z[k - 1] - tj) * inv
+        for j in range(nx - 2, -1, -1):
+            for i in range(i_lo, i_hi):
+                k = i * nx + j
+                P[k] += e[k] * P[k + 1]
+                z[k] += e[k] * z[k + 1]
+        for i in range(i_lo, i_hi):
+            k = i * nx
+            r = tx[k + nx - 1] / b0[i]  # β/γ of Sherman–Morrison
+            fact = (P[k] + r * P[k + nx - 1]) / (1.0 + z[k] + r * z[k + nx - 1])
+            for j in range(nx):
+                P[k + j] -= fact * z[k + j]
+    # ---- y-sweep (all columns at once; the inner loops run along the rows) ----
+    s0 = sc[0]
+    if bc_bottom == BC_DRAINED:
+        for j in range(nx):
+            P[j] = p_bottom
+            e[j] = 0.0
+    else:
+        g = dt * cond_bottom * dx if bc_bottom == BC_PARTIAL else 0.0
+        for j in range(nx):
+            s = s0 * phi[j]
+            inv = 1.0 / (s + ty[j] + g)
+            P[j] = (s * P[j] + g * p_bottom) * inv
+            e[j] = ty[j] * inv
+    for i in range(1, ny - 1):
+        si = sc[i]
+        o = i * nx
+        for k in range(o, o + nx):
+            td = ty[k - nx]
+            s = si * phi[k]
+            inv = 1.0 / (s + td + ty[k] - td * e[k - nx])
+            P[k] = (s * P[k] + td * P[k - nx]) * inv
+            e[k] = ty[k] * inv
+    o = n - nx
+    if bc_top == BC_DRAINED:
+        for k in range(o, n):
+            P[k] = p_top
+    else:
+        g = dt * cond_top * dx if bc_top == BC_PARTIAL else 0.0
+        st = sc[ny - 1]
+        for k in range(o, n):
+            td = ty[k - nx]
+            s = st * phi[k]
+            inv = 1.0 / (s + td + g - td * e[k - nx])
+            P[k] = (s * P[k] + g * p_top + td * P[k - nx]) * inv
+    for k in range(n - nx - 1, -1, -1):
+        P[k] += e[k] * P[k + nx]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def gradient_field(gx, gy, P, solid_free, nx, ny, inv_dx, inv_dy):
+    """Flat (ny·nx) form of `pressure_gradient_field` (``inv_dx``, ``inv_dy`` = 1/dx, 1/dy)."""
+    hx = 0.5 * inv_dx
+    hy = 0.5 * inv_dy
+    for i in range(ny):
+        o = i * nx
+        if i == 0:
+            for k in range(o, o + nx):
+                gy[k] = (P[k + nx] - P[k]) * inv_dy / solid_free[k]
+        elif i == ny - 1:
+            for k in range(o, o + nx):
+                gy[k] = (P[k] - P[k - nx]) * inv_dy / solid_free[k]
+        else:
+            for k in range(o, o + nx):
+                gy[k] = (P[k + nx] - P[k - nx]) * hy / solid_free[k]
+        gx[o] = (P[o + 1] - P[o + nx - 1]) * hx / solid_free[o]
+        for k in range(o + 1, o + nx - 1):
+            gx[k] = (P[k + 1] - P[k - 1]) * hx / solid_free[k]
+        k = o + nx - 1
+        gx[k] = (P[o] - P[k - 1]) * hx / solid_free[k]
+
+
+@njit(cache=True)
+def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top, Lx, y_bottom,
+               y_top, thickness, dt_f):  # fmt: skip
+    """The grid part of a solve over the interval ``dt_f`` [s], after the grain deposit (solid
+    areas in the work array's solid block and wall lines, velocity sums in its velocity
+    blocks, wall velocities ``v_bottom``, ``v_top`` [m/s]): ∇·u_s, Φ, forcing, k(Φ), the ADI
+    sweeps, g = ∇P/(1−Φ) on the nodes; returns the fluid forces on the walls (also stored,
+    with their change per grain step since the last solve, for the extrapolation between
+    solves; 0 in prescribed mode)."""
+    nx = iparams[IP_NX]
+    ny = iparams[IP_NY]
+    n = nx * ny
+    dx = Lx / nx
+    dy = (y_top - y_bottom) / (ny - 1)
+    Pf = P.reshape(n)
+    m = max(nx, ny)
+    line = _line_block(work, nx, ny)
+    solid = _flat_block(work, B_SOLID, nx, ny)
+    solve = iparams[IP_HOLD] == 0
+    forcing = iparams[IP_FORCING]
+    beta = rparams[RP_BETA]
+    clock[C_N_SOLVES] += 1.0
+    div = _flat_block(work, 3, nx, ny)
+    if needs_velocity(iparams):
+        ux, uy = _velocity_blocks(work, nx, ny)
+        staggered_divergence(div, ux, uy, v_bottom, v_top, nx, ny, dx, dy)
+    perm = _flat_block(work, B_PERM, nx, ny)
+    acc = update_nodes(
+        phi.reshape(n), phi_prev.reshape(n), solid, Pf, div, _flat_block(work, B_DLOG, nx, ny),
+        perm, line[0:nx], line[m : m + nx], nx, ny, dx, dy, dt_f, solve, forcing, beta,
+        rparams[RP_KC], iparams[IP_USE_FLOOR] != 0, rparams[RP_K_FLOOR],
+        iparams[IP_USE_CAP] != 0, rparams[RP_K_CAP],
+    )  # fmt: skip
+    # area-weighted mean dΦ/dt over the interval (diagnostic)
+    clock[C_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f
+    if solve:
+        tx = _flat_block(work, B_TX, nx, ny)
+        ty = _flat_block(work, B_TY, nx, ny)
+        face_transmissibilities(tx, ty, perm, nx, ny, dt_f, dx, dy, rparams[RP_ETA])
+        adi_sweeps(
+            Pf, phi.reshape(n), tx, ty, _flat_block(work, B_ELIM, nx, ny),
+            _flat_block(work, B_CYC, nx, ny), line[2 * m : 3 * m], line[3 * m : 4 * m], nx,
+            ny, dx, dy, dt_f, beta, iparams[IP_BC_BOTTOM], rparams[RP_PB_BOTTOM],
+            rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
+            rparams[RP_COND_TOP],
+        )  # fmt: skip
+    gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf, solid,
+                   nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom))  # fmt: skip
+    fb = 0.0
+    ft = 0.0
+    if iparams[IP_MODE] != MODE_PRESCRIBED:
+        fb, ft = wall_fluid_forces(P, Lx, thickness)
+    substeps = iparams[IP_SUBSTEPS]
+    rb = 0.0
+    rt = 0.0
+    if substeps > 1:  # change per grain step, for the extrapolation until the next solve
+        rb = (fb - clock[C_FORCE_BOTTOM]) / substeps
+        rt = (ft - clock[C_FORCE_TOP]) / substeps
+    clock[C_RATE_BOTTOM] = rb
+    clock[C_RATE_TOP] = rt
+    clock[C_FORCE_BOTTOM] = fb
+    clock[C_FORCE_TOP] = ft
+    return fb, ft

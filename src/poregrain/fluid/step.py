@@ -1,0 +1,152 @@
+"""The one fluid step every driver calls: the sub-step clock (`tick`), `fluid_step` (deposit,
+solve, gather, or the extrapolation between solves), `fluid_init` and `refresh_gradient`."""
+
+from __future__ import annotations
+
+from numba import njit
+
+from .layout import (
+    B_GX,
+    B_GY,
+    B_SOLID,
+    BC_DRAINED,
+    C_COUNTER,
+    C_ELAPSED,
+    C_FORCE_BOTTOM,
+    C_FORCE_TOP,
+    C_MEAN_DPHIDT,
+    C_RATE_BOTTOM,
+    C_RATE_TOP,
+    IP_BC_BOTTOM,
+    IP_BC_TOP,
+    IP_HOLD,
+    IP_MODE,
+    IP_NX,
+    IP_NY,
+    IP_SUBSTEPS,
+    MODE_PRESCRIBED,
+    RP_PB_BOTTOM,
+    RP_PB_TOP,
+    _flat_block,
+    _line_block,
+    _node_block,
+    _velocity_blocks,
+    needs_velocity,
+)
+from .pressure import fluid_grid, gradient_field
+from .transfer import compute_porosity, deposit_grains, extrapolate_range, gather_forces, rate_range
+
+
+@njit(inline="always")
+def tick(counter, elapsed, dt, substeps):
+    """The sub-step clock, advanced by one grain step of ``dt`` [s]: returns (solve now,
+    the solve's interval Δt_f [s], new counter, new elapsed time [s]). Every ``substeps``-th
+    step solves, over the time elapsed since the last solve."""
+    counter += 1.0
+    elapsed += dt
+    if counter >= substeps:
+        return True, elapsed, 0.0, 0.0
+    return False, 0.0, counter, elapsed
+
+
+@njit(inline="always")
+def wall_forces_between(clock):
+    """The walls' fluid forces (bottom, top) [N] ``C_COUNTER`` grain steps after the last
+    solve, on the line through the last two solves."""
+    c = clock[C_COUNTER]
+    return (clock[C_FORCE_BOTTOM] + c * clock[C_RATE_BOTTOM],
+            clock[C_FORCE_TOP] + c * clock[C_RATE_TOP])  # fmt: skip
+
+
+@njit(cache=True)
+def refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top):
+    """Recompute the cached g = ∇P/(1−Φ) from P (with the solid fraction of the last solve)."""
+    gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
+                   P.reshape(nx * ny), _flat_block(work, B_SOLID, nx, ny), nx, ny, nx / Lx,
+                   (ny - 1) / (y_top - y_bottom))  # fmt: skip
+
+
+@njit(cache=True)
+def fluid_init(P, phi, phi_prev, clock, work, iparams, rparams, pos, radius, n_free, n_bottom,
+               Lx, y_bottom, y_top):  # fmt: skip
+    """Prepare a fluid run: Φ from the grains, ``phi_prev = phi`` (no spurious first forcing),
+    sub-step clock reset, cached ∇P/(1−Φ) from the current P. P itself is left as it is."""
+    nx = iparams[IP_NX]
+    ny = iparams[IP_NY]
+    compute_porosity(
+        phi, _node_block(work, B_SOLID, nx, ny), pos, radius, n_free, n_bottom, Lx, y_bottom,
+        y_top,
+    )  # fmt: skip
+    phi_prev[:, :] = phi
+    clock[C_COUNTER] = 0.0
+    clock[C_ELAPSED] = 0.0
+    clock[C_MEAN_DPHIDT] = 0.0
+    if iparams[IP_BC_BOTTOM] == BC_DRAINED and iparams[IP_HOLD] == 0:
+        P[0, :] = rparams[RP_PB_BOTTOM]
+    if iparams[IP_BC_TOP] == BC_DRAINED and iparams[IP_HOLD] == 0:
+        P[ny - 1, :] = rparams[RP_PB_TOP]
+    refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top)
+
+
+@njit(cache=True)
+def fluid_step(fl, pos, vel, radius, volume, n_free, n_bottom, Lx, y_bottom, y_top, dt,
+               force_out):  # fmt: skip
+    """Advance the pore fluid by one grain step; returns the fluid forces on the walls.
+
+    Called once per grain step, after the grain positions and velocities are updated. Every
+    ``substeps``-th call (``iparams[IP_SUBSTEPS]``, default 1: every step, the paper's scheme)
+    solves the fluid over the whole elapsed interval Δt_f: one pass over the grains for the
+    solid areas (Eqs. 19–21) and, with the Eq. 15 forcing, the staggered solid velocity
+    (Eq. 22; with sub-steps the mean velocity over the interval, from the displacement since
+    ``ref``); Φ, the forcing (Eq. 15: −Δt_f ∇·u_s/(βΦ); Eq. 18: the exact log-odds
+    increment of Φ over the interval), backward-Euler x then y sweeps (Eq. 15's diffusion,
+    Carman–Kozeny Eq. 24), g = ∇P/(1−Φ) on the nodes, and the fluid force −V_i g on each
+    grain at its current position (Eq. 8). Between solves the fluid forces on grains and walls
+    are extrapolated linearly from the last two solves (``held``; a held, constant force lags
+    the grain motion and pumps energy into the packing where the fluid is stiff:
+    docs/physics.md, "Sub-stepping the fluid").
+
+    Args:
+        fl: the fluid's arrays (`poregrain.fluid.layout.FluidArrays`: P, Φ, Φ at the last
+            solve, clock, work, packed parameters, reference positions, held forces, h).
+        pos, vel: (N, 2) grain positions [m], velocities [m/s]; radius, volume (N,) [m], [m³].
+        n_free, n_bottom: number of free grains and of bottom wall grains.
+        Lx: periodic length [m]; y_bottom, y_top: wall lines [m]; dt: grain time step [s].
+        force_out: (N, 2) fluid force on every grain [N] (zero for wall grains and in
+            prescribed mode), written on solve steps and advanced between them.
+
+    Returns:
+        (f_bottom_y, f_top_y): fluid forces on the bottom and top walls along +y [N].
+    """
+    clock = fl.clock
+    work = fl.work
+    iparams = fl.fip
+    substeps = iparams[IP_SUBSTEPS]
+    solve, dt_f, counter, elapsed = tick(clock[C_COUNTER], clock[C_ELAPSED], dt, substeps)
+    clock[C_COUNTER] = counter
+    clock[C_ELAPSED] = elapsed
+    if not solve:
+        if iparams[IP_MODE] != MODE_PRESCRIBED:
+            extrapolate_range(0, n_free, force_out, fl.held)
+        return wall_forces_between(clock)
+    nx = iparams[IP_NX]
+    ny = iparams[IP_NY]
+    m = max(nx, ny)
+    line = _line_block(work, nx, ny)
+    ux, uy = _velocity_blocks(work, nx, ny)
+    inv_dx = nx / Lx
+    inv_dy = (ny - 1) / (y_top - y_bottom)
+    vb, vt = deposit_grains(_flat_block(work, B_SOLID, nx, ny), line[0:nx], line[m : m + nx],
+                            ux, uy, pos, vel, fl.ref, radius, n_free, n_bottom, nx, ny, inv_dx,
+                            inv_dy, y_bottom, needs_velocity(iparams), substeps > 1, 1.0 / dt_f,
+                            Lx)  # fmt: skip
+    fb, ft = fluid_grid(fl.P, fl.phi, fl.phi_prev, clock, work, iparams, fl.frp, vb, vt, Lx,
+                        y_bottom, y_top, fl.thickness, dt_f)  # fmt: skip
+    if iparams[IP_MODE] == MODE_PRESCRIBED:
+        force_out[:, :] = 0.0
+    else:
+        gather_forces(force_out, _flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
+                      pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom)  # fmt: skip
+        if substeps > 1:
+            rate_range(0, n_free, force_out, fl.held, 1.0 / substeps)
+    return fb, ft

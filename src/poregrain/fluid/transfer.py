@@ -1,0 +1,361 @@
+"""Grain ↔ grid transfer of the pore fluid: deposits of solid area and solid velocity onto the
+nodes (Eqs. 19–22), porosity (Eq. 20), the fluid force −V_i ∇P/(1−Φ) gathered back onto the
+grains (Eq. 8) and the pressure on the wall rows onto the walls; the extrapolation of the
+grain forces between solves (sub-steps)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, uint64
+
+from .laws import clip
+from .layout import FASTMATH, PHI_MAX, PHI_MIN
+
+
+@njit(inline="always")
+def node_weights(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
+    """Bilinear weights s of Eq. 19 for a point (x, y) [m] on the node grid.
+
+    Args:
+        inv_dx, inv_dy: 1/dx, 1/dy [1/m].
+
+    Returns (j0, j1, i0, i1, wx, wy): the point's weight on node (i, j) is
+    ``(1-wx)`` for j0, ``wx`` for j1, times ``(1-wy)`` for i0, ``wy`` for i1. x is periodic
+    (positions within one period of [0, Lx) are wrapped); y is clamped to the wall lines.
+    A NaN coordinate gives NaN weights on valid nodes (never an index outside the grid).
+    """
+    fx = x * inv_dx
+    fl = np.floor(fx)
+    wx = fx - fl
+    j0 = int(fl)
+    if j0 >= nx:
+        j0 -= nx
+    elif j0 < 0:
+        j0 += nx
+    if j0 < 0 or j0 >= nx:  # NaN (or beyond one period)
+        j0 = 0
+    j1 = j0 + 1
+    if j1 == nx:
+        j1 = 0
+    fy = (y - y_bottom) * inv_dy
+    if fy < 0.0:
+        fy = 0.0
+    elif fy > ny - 1.0:
+        fy = ny - 1.0
+    i0 = int(fy)
+    if i0 > ny - 2:
+        i0 = ny - 2
+    if i0 < 0:  # NaN
+        i0 = 0
+    wy = fy - i0
+    return j0, j1, i0, i0 + 1, wx, wy
+
+
+@njit(inline="always")
+def _x_stencil(fx, nx):
+    """Periodic linear stencil at fractional column ``fx``: (j0, j1, w1)."""
+    fl = np.floor(fx)
+    w = fx - fl
+    j0 = int(fl)
+    j0 = j0 - nx if j0 >= nx else j0
+    j0 = j0 + nx if j0 < 0 else j0
+    j0 = j0 if (j0 >= 0 and j0 < nx) else 0  # NaN (or beyond one period)
+    j1 = j0 + 1 if j0 < nx - 1 else 0
+    return j0, j1, w
+
+
+@njit(inline="always")
+def grain_cell(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
+    """`node_weights` as flat node indices: (k00, k01, k10, k11, wx, wy), ``k_ab`` the index
+    ``i·nx + j`` (uint64, never outside the grid) of node (i0 + a, j0 + b)."""
+    j0, j1, wx = _x_stencil(x * inv_dx, nx)
+    d1 = j1 - j0
+    fy = (y - y_bottom) * inv_dy
+    if fy < 0.0:
+        fy = 0.0
+    elif fy > ny - 1.0:
+        fy = ny - 1.0
+    i0 = int(fy)
+    i0 = ny - 2 if i0 > ny - 2 else i0
+    i0 = 0 if i0 < 0 else i0  # NaN
+    wy = fy - i0
+    k = i0 * nx + j0
+    return (uint64(k), uint64(k + d1), uint64(k + nx), uint64(k + nx + d1), wx, wy)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def deposit_areas(As, wall_b, wall_t, pos, radius, n_free, n_bottom, nx, ny, inv_dx, inv_dy,
+                  y_bottom):  # fmt: skip
+    """Solid areas on the nodes [m²], Eq. 21 (overwrites flat ``As`` (ny·nx), ``wall_b``,
+    ``wall_t`` (nx)).
+
+    Free grains deposit πR² with the bilinear weights of Eq. 19 into ``As``; bottom (top)
+    wall half grains deposit their inner half πR²/2 onto row 0 (ny−1) with x weights only,
+    into ``wall_b`` (``wall_t``).
+    """
+    As[:] = 0.0
+    wall_b[:] = 0.0
+    wall_t[:] = 0.0
+    for p in range(n_free):
+        k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], pos[p, 1], nx, ny, inv_dx, inv_dy,
+                                                y_bottom)  # fmt: skip
+        a = np.pi * radius[p] * radius[p]
+        a1 = a * wy
+        a0 = a - a1
+        As[k00] += a0 - a0 * wx
+        As[k01] += a0 * wx
+        As[k10] += a1 - a1 * wx
+        As[k11] += a1 * wx
+    n_wall0 = n_free + n_bottom
+    for p in range(n_free, pos.shape[0]):
+        k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], y_bottom, nx, ny, inv_dx, inv_dy,
+                                                y_bottom)  # fmt: skip
+        a = 0.5 * np.pi * radius[p] * radius[p]
+        if p < n_wall0:
+            wall_b[k00] += a - a * wx
+            wall_b[k01] += a * wx
+        else:
+            wall_t[k00] += a - a * wx
+            wall_t[k01] += a * wx
+
+
+@njit(cache=True)
+def deposit_solid_area(As, As_wall, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top):
+    """Weighted solid area A_s on the nodes [m²], Eq. 21 (overwrites (ny, nx) ``As``, ``As_wall``).
+
+    Free grains deposit πR² with the bilinear weights of Eq. 19 into ``As``; wall half grains
+    deposit their inner half πR²/2 onto their own wall row (x weights only) into ``As_wall``.
+    """
+    ny, nx = As.shape
+    As_wall[:, :] = 0.0
+    deposit_areas(As.reshape(ny * nx), As_wall[0], As_wall[ny - 1], pos, radius, n_free,
+                  n_bottom, nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom), y_bottom)  # fmt: skip
+
+
+@njit(cache=True)
+def porosity_from_area(phi, solid_free, As, As_wall, dx, dy, clip_lo, clip_hi):
+    """Φ = 1 − A_s/A on the nodes, Eq. 20; A = dx dy inside, dx dy/2 on the wall rows.
+
+    Also the free-grain solid fraction ``solid_free`` = A_s(free grains)/A, the share of the
+    node's solid that takes the Eq. 8 force (equal to 1 − Φ off the wall rows).
+    ``phi`` may alias ``As`` and ``solid_free`` may alias ``As_wall``. Both are clipped so that
+    Φ ∈ [clip_lo, clip_hi] and solid_free >= 1 − clip_hi.
+    """
+    ny, nx = phi.shape
+    for i in range(ny):
+        inv_area = 1.0 / (dx * dy) if (i > 0 and i < ny - 1) else 2.0 / (dx * dy)
+        for j in range(nx):
+            free = As[i, j] * inv_area
+            total = free + As_wall[i, j] * inv_area
+            phi[i, j] = clip(1.0 - total, clip_lo, clip_hi)
+            solid_free[i, j] = clip(free, 1.0 - clip_hi, 1.0)
+
+
+@njit(cache=True)
+def compute_porosity(phi, solid_free, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top):
+    """Porosity Φ [-] on the nodes from the grains (Eqs. 19–21), clipped to [PHI_MIN, PHI_MAX],
+    and the free-grain solid fraction ``solid_free`` [-] (see `porosity_from_area`)."""
+    ny, nx = phi.shape
+    deposit_solid_area(phi, solid_free, pos, radius, n_free, n_bottom, Lx, y_bottom, y_top)
+    porosity_from_area(
+        phi, solid_free, phi, solid_free, Lx / nx, (y_top - y_bottom) / (ny - 1), PHI_MIN, PHI_MAX
+    )
+
+
+@njit(inline="always")
+def _add_velocity(acc, k, row, c0, c1, w1, a0, a1, v):
+    """Add a grain's area-weighted velocity ``v`` and area to the (num, den) pairs of the
+    four cells (rows k, k + row; columns c0, c1 with weights 1 − w1, w1; row areas a0, a1)."""
+    w = a0 - a0 * w1
+    acc[k + 2 * c0] += w * v
+    acc[k + 2 * c0 + 1] += w
+    w = a0 * w1
+    acc[k + 2 * c1] += w * v
+    acc[k + 2 * c1 + 1] += w
+    k += row
+    w = a1 - a1 * w1
+    acc[k + 2 * c0] += w * v
+    acc[k + 2 * c0 + 1] += w
+    w = a1 * w1
+    acc[k + 2 * c1] += w * v
+    acc[k + 2 * c1 + 1] += w
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free, n_bottom, nx,
+                   ny, inv_dx, inv_dy, y_bottom, velocity, mean, inv_dtf, length):  # fmt: skip
+    """One pass over the grains: solid areas (Eq. 21) and, with ``velocity``, the
+    area-weighted solid velocity sums of Eq. 22 on the staggered grid.
+
+    Writes (overwriting) ``solid`` (ny·nx, free-grain area on the nodes), ``wall_b``,
+    ``wall_t`` (nx, wall half-grain areas on the wall rows, x weights only) — exactly as
+    `deposit_areas` — and, if ``velocity``, ``ux`` (2·ny·nx: Σ s A u_x and Σ s A per node
+    (i, j+1/2), interleaved) and ``uy`` (2·(ny+1)·nx: the same for u_y at (i+1/2, j), padded
+    row r = i + 1 for i = −1 … ny−1). The padded rows −1 and ny−1 collect the weight that
+    falls beyond the wall lines; `staggered_divergence` turns them into the odd mirror images
+    of `solid_velocity` (velocity 2 v_wall − v), so the result is that of `solid_velocity`.
+
+    The grain velocity is ``vel`` or, with ``mean``, the mean velocity since the last solve,
+    ``(pos − ref)·inv_dtf`` (x by the nearest periodic image), after which ``ref = pos``: with
+    the fluid sub-stepped, ∇·u_s then measures the whole interval's displacement.
+
+    Returns the mean velocities of the bottom and top wall (0 without wall grains) [m/s].
+    """
+    solid[:] = 0.0
+    wall_b[:] = 0.0
+    wall_t[:] = 0.0
+    if velocity:
+        ux[:] = 0.0
+        uy[:] = 0.0
+    return deposit_range(0, pos.shape[0], solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
+                         n_free, n_bottom, nx, ny, inv_dx, inv_dy, y_bottom, velocity, mean,
+                         inv_dtf, length)  # fmt: skip
+
+
+@njit(inline="always")
+def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
+                  n_bottom, nx, ny, inv_dx, inv_dy, y_bottom, velocity, mean, inv_dtf,
+                  length):  # fmt: skip
+    """The body of `deposit_grains` for grains ``lo:hi``, adding into the outputs (not
+    zeroed). Wall grains are placed on their wall row; returns (v_bottom, v_top) of the wall
+    grains met (0 otherwise)."""
+    n_wall0 = n_free + n_bottom
+    half = 0.5 * length
+    v_bottom = 0.0
+    v_top = 0.0
+    top = ny - 1.0
+    for p in range(lo, hi):
+        x = pos[p, 0]
+        a = np.pi * radius[p] * radius[p]
+        if p < n_free:
+            fy = (pos[p, 1] - y_bottom) * inv_dy
+            fy = 0.0 if fy < 0.0 else fy
+            fy = top if fy > top else fy
+        else:
+            a *= 0.5
+            fy = 0.0 if p < n_wall0 else top
+        fx = x * inv_dx
+        j0, j1, wx = _x_stencil(fx, nx)
+        i0 = int(fy)
+        i0 = ny - 2 if i0 > ny - 2 else i0
+        i0 = 0 if i0 < 0 else i0  # NaN
+        wy = fy - i0
+        a1 = a * wy
+        a0 = a - a1
+        if p < n_free:
+            k = i0 * nx
+            solid[k + j0] += a0 - a0 * wx
+            solid[k + j1] += a0 * wx
+            solid[k + nx + j0] += a1 - a1 * wx
+            solid[k + nx + j1] += a1 * wx
+        elif p < n_wall0:
+            wall_b[j0] += a - a * wx
+            wall_b[j1] += a * wx
+        else:
+            wall_t[j0] += a - a * wx
+            wall_t[j1] += a * wx
+        if mean:
+            ddx = x - ref[p, 0]
+            ddx = ddx - length if ddx > half else ddx
+            ddx = ddx + length if ddx < -half else ddx
+            vx = ddx * inv_dtf
+            vy = (pos[p, 1] - ref[p, 1]) * inv_dtf
+            ref[p, 0] = x
+            ref[p, 1] = pos[p, 1]
+        else:
+            vx = vel[p, 0]
+            vy = vel[p, 1]
+        if not velocity:
+            continue
+        if p == n_free:
+            v_bottom = vy
+        elif p == n_wall0:
+            v_top = vy
+        # u_x at (i, j + 1/2): x stencil shifted by half a cell, y stencil of the nodes
+        s0, s1, wxs = _x_stencil(fx - 0.5, nx)
+        _add_velocity(ux, 2 * i0 * nx, 2 * nx, s0, s1, wxs, a0, a1, vx)
+        # u_y at (i + 1/2, j): node x stencil, y stencil shifted by half a cell (padded rows)
+        fys = fy + 0.5  # = (fy − 1/2) + 1, the padded row coordinate, in [0.5, ny − 0.5]
+        r0 = int(fys)
+        r0 = ny - 1 if r0 > ny - 1 else r0
+        r0 = 0 if r0 < 0 else r0  # NaN
+        wys = fys - r0
+        b1 = a * wys
+        _add_velocity(uy, 2 * r0 * nx, 2 * nx, j0, j1, wx, a - b1, b1, vy)
+    return v_bottom, v_top
+
+
+@njit(inline="always")
+def gather_range(lo, hi, force_out, gx, gy, pos, volume, nx, ny, inv_dx, inv_dy, y_bottom):
+    """``force_out[p] = −V_p g(x_p)`` for free grains ``lo:hi`` (Eq. 8 with the Eq. 19
+    weights; ``gx``, ``gy`` the flat ∇P/(1−Φ) node fields)."""
+    for p in range(lo, hi):
+        k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], pos[p, 1], nx, ny, inv_dx, inv_dy,
+                                                y_bottom)  # fmt: skip
+        a = gx[k00] + wx * (gx[k01] - gx[k00])
+        b = gx[k10] + wx * (gx[k11] - gx[k10])
+        fx = a + wy * (b - a)
+        a = gy[k00] + wx * (gy[k01] - gy[k00])
+        b = gy[k10] + wx * (gy[k11] - gy[k10])
+        fy = a + wy * (b - a)
+        v = volume[p]
+        force_out[p, 0] = -v * fx
+        force_out[p, 1] = -v * fy
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def gather_forces(force_out, gx, gy, pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom):
+    """Flat-grid (ny·nx ``gx``, ``gy``) form of `grain_fluid_force`."""
+    gather_range(0, n_free, force_out, gx, gy, pos, volume, nx, ny, inv_dx, inv_dy, y_bottom)
+    for p in range(n_free, force_out.shape[0]):
+        force_out[p, 0] = 0.0
+        force_out[p, 1] = 0.0
+
+
+@njit(cache=True)
+def grain_fluid_force(force_out, gx, gy, pos, volume, n_free, Lx, y_bottom, y_top):
+    """Fluid force on each free grain [N], Eq. 8: ``F_i = −V_i ∇P/(1−Φ)`` at the grain.
+
+    ``gx``, ``gy``: (ny, nx) ∇P/(1−Φ) [Pa/m]. ``force_out`` (N, 2) is overwritten; wall grains
+    (p >= n_free) get zero.
+    """
+    ny, nx = gx.shape
+    gather_forces(force_out, gx.reshape(nx * ny), gy.reshape(nx * ny), pos, volume, n_free, nx,
+                  ny, nx / Lx, (ny - 1) / (y_top - y_bottom), y_bottom)  # fmt: skip
+
+
+@njit(cache=True)
+def wall_fluid_forces(P, Lx, thickness):
+    """Fluid forces on the two walls along +y [N]: the walls are impermeable pistons pushed
+    outward by the mean pressure on their row: (−P̄_0 Lx h, +P̄_{ny−1} Lx h)."""
+    ny, nx = P.shape
+    pb = 0.0
+    pt = 0.0
+    for j in range(nx):
+        pb += P[0, j]
+        pt += P[ny - 1, j]
+    return -pb / nx * Lx * thickness, pt / nx * Lx * thickness
+
+
+@njit(inline="always")
+def extrapolate_range(lo, hi, force_out, held):
+    """Between solves: advance the fluid forces of grains ``lo:hi`` by one grain step along
+    their line through the last two solves (``held[1]``, the change per step [N]). Flat
+    loop: ``force_out`` and ``held`` are C-contiguous."""
+    f = force_out.reshape(force_out.size)
+    r = held[1].reshape(force_out.size)
+    for i in range(2 * lo, 2 * hi):
+        f[i] += r[i]
+
+
+@njit(inline="always")
+def rate_range(lo, hi, force_out, held, inv_k):
+    """After a solve: ``held[1] = (F_new − held[0])/k`` per grain step and ``held[0] =
+    F_new`` for grains ``lo:hi`` (``inv_k`` = 1/substeps)."""
+    f = force_out.reshape(force_out.size)
+    last = held[0].reshape(force_out.size)
+    r = held[1].reshape(force_out.size)
+    for i in range(2 * lo, 2 * hi):
+        v = f[i]
+        r[i] = (v - last[i]) * inv_k
+        last[i] = v

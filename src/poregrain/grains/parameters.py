@@ -1,0 +1,67 @@
+"""Named slots of the grain engine's packed arrays (style rule 14: kernels read by name).
+
+The grain and wall parameters reach the kernels as two small arrays, filled by
+:meth:`poregrain.model.Model._pack` through these names; the wall state is one float array.
+Numba freezes module-level integers into the compiled code, so ``rp[R_SIGMA_N]`` costs what
+``rp[5]`` did (the same machine code: chosen over records/named tuples of scalars, which
+would change every kernel's signature for no gain — the golden-results test checks the bits).
+
+``rp`` (float64, `N_REAL`): the contact law (K_n, K_s [Pa], γ, μ), the box (L_x [m]), the
+top wall's load (σ_n [Pa], area L_x h [m²], V_sh [m/s], mass [kg]), body force (g_x, g_y
+[m/s²], already multiplied by the buoyancy factor 1 − ρ_f/ρ_s), the checks (overlap limit as
+a fraction of the smaller radius, (skin/2)² [m²], the lowest y a grain may reach [m], the
+margin above the top wall [m]) and the preparation-only drag rate [1/s] and wall speed cap
+of the ``"compact"`` top-wall mode [m/s].
+
+``ip`` (int64, `N_INT`): damping mode (0 natural, 1 literal), the block sizes (free, bottom,
+top grains) and the top wall mode (0 stress-controlled, 1 fixed, 2 stress-controlled with a
+capped speed and drag).
+
+``wall`` (float64, `N_WALL`): state — y_bottom, y_top [m], v_top [m/s], x travel of the top
+wall [m], the fluid forces on the top and bottom walls along +y [N] (computed at the end of
+a step, used by the next); outputs of the last step — the contact forces (F_x, F_y) on the
+top and on the bottom wall [N].
+"""
+
+from __future__ import annotations
+
+# rp: real parameters
+R_KN = 0
+R_KS = 1
+R_GAMMA = 2
+R_MU = 3
+R_LENGTH = 4
+R_SIGMA_N = 5
+R_WALL_AREA = 6
+R_V_SHEAR = 7
+R_WALL_MASS = 8
+R_GX = 9
+R_GY = 10
+R_OVERLAP_LIMIT = 11
+R_HALF_SKIN2 = 12
+R_Y_LOW = 13
+R_Y_MARGIN = 14
+R_DRAG = 15
+R_SPEED_CAP = 16
+N_REAL = 17
+
+# ip: integer parameters
+I_DAMPING = 0
+I_N_FREE = 1
+I_N_BOTTOM = 2
+I_N_TOP = 3
+I_TOP_MODE = 4
+N_INT = 5
+
+# wall: state (0–3, 8–9) and the last step's contact forces (4–7)
+W_Y_BOTTOM = 0
+W_Y_TOP = 1
+W_V_TOP = 2
+W_TRAVEL = 3
+W_FX_TOP = 4
+W_FY_TOP = 5
+W_FX_BOTTOM = 6
+W_FY_BOTTOM = 7
+W_FLUID_TOP = 8
+W_FLUID_BOTTOM = 9
+N_WALL = 10
