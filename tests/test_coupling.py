@@ -116,7 +116,7 @@ def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps):
     assert np.abs(team.state.position - serial.state.position).max() < 1e-9 * 1e-3
     assert np.abs(team.ext - serial.ext).max() < 1e-6 * np.abs(serial.ext).max()
     assert abs(team.wall[8] - serial.wall[8]) < 1e-6 * abs(serial.wall[8])
-    assert team.fluid.field.work[0] == serial.fluid.field.work[0]  # the sub-step clock
+    assert team.fluid.field.clock[0] == serial.fluid.field.clock[0]  # the sub-step clock
 
 
 @needs_threads

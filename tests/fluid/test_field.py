@@ -228,13 +228,11 @@ def test_fluid_step_callable_from_compiled_loop_and_packing():
     import reference_kernels as K
 
     @njit
-    def engine_loop(n, P, phi, phi_prev, work, ip, rp, pos, vel, radius, volume, n_free,
-                    n_bottom, Lx, yb, yt, h, dt, force):  # fmt: skip
+    def engine_loop(n, fl, pos, vel, radius, volume, n_free, n_bottom, Lx, yb, yt, dt, force):
         fb = 0.0
         for _ in range(n):
-            fb, ft = K.fluid_step(P, phi, phi_prev, work, ip, rp, pos, vel, pos,
-                                  np.zeros((2, len(pos), 2)), radius, volume, n_free, n_bottom, Lx,
-                                  yb, yt, h, dt, force)  # fmt: skip
+            fb, ft = K.fluid_step(fl, pos, vel, radius, volume, n_free, n_bottom, Lx, yb, yt, dt,
+                                  force)  # fmt: skip
         return fb
 
     lat = make_lattice()
@@ -246,9 +244,9 @@ def test_fluid_step_callable_from_compiled_loop_and_packing():
     assert rp[K.RP_PB_BOTTOM] == 2.0
     f.initialize(lat["pos"], lat["radius"], lat["n_free"], lat["n_bottom"])
     force = np.zeros_like(lat["pos"])
-    fb = engine_loop(5, *f.arrays(), lat["pos"], lat["vel"], lat["radius"], lat["volume"],
-                     lat["n_free"], lat["n_bottom"], lat["Lx"], 0.0, lat["y_top"],
-                     lat["thickness"], 1e-6, force)  # fmt: skip
+    fb = engine_loop(5, f.arrays(lat["thickness"]), lat["pos"], lat["vel"], lat["radius"],
+                     lat["volume"], lat["n_free"], lat["n_bottom"], lat["Lx"], 0.0, lat["y_top"],
+                     1e-6, force)  # fmt: skip
     # the bottom reservoir at 2 Pa leaks in through the boundary layer: P rises toward 2 Pa
     assert 0.0 < f.pressure.mean() < 2.0 and fb < 0.0
-    assert f.work[K.W_N_SOLVES] == 5
+    assert f.clock[K.C_N_SOLVES] == 5

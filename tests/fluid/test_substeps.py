@@ -73,21 +73,21 @@ def test_forces_are_extrapolated_on_the_line_through_the_last_two_solves(layer36
     model = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid)
     dt = model.stable_dt()
     model.advance(400, dt)  # 100 solves: the pressure field is alive
-    assert model.fluid.field.work[K.W_COUNTER] == 0.0
+    assert model.fluid.field.clock[K.C_COUNTER] == 0.0
     held = model.fluid.field.held
     f_solve = model.ext.copy()
     assert np.array_equal(held[0], f_solve)
     rate = held[1].copy()
     assert np.abs(rate).max() > 1e-9 * np.abs(f_solve).max()  # the forces do change
     f_wall = model.wall[8]
-    r_wall = model.fluid.field.work[K.W_RATE_TOP]
+    r_wall = model.fluid.field.clock[K.C_RATE_TOP]
     for j in (1, 2, 3):
         model.advance(1, dt)
         expected = f_solve + sum(rate for _ in range(j))  # the kernel adds the rate each step
         np.testing.assert_allclose(model.ext, expected, rtol=0, atol=1e-12 * np.abs(f_solve).max())
         assert model.wall[8] == pytest.approx(f_wall + j * r_wall, rel=1e-12)
     model.advance(1, dt)  # a solve: the gathered force, and a new rate from the old line
-    assert model.fluid.field.work[K.W_COUNTER] == 0.0
+    assert model.fluid.field.clock[K.C_COUNTER] == 0.0
     np.testing.assert_allclose(held[1], (model.ext - f_solve) / 4, rtol=1e-12, atol=1e-30)
 
 
@@ -134,7 +134,7 @@ def test_node_phase_check_lowers_automatic_substeps(layer36):
     k = f.substeps
     assert k >= 2 and f.fallbacks == 1
     model.advance(k - 1 - (model.steps - 1) % k, dt)  # to the next solve boundary
-    assert f.field.work[fk.W_COUNTER] == 0.0
+    assert f.field.clock[fk.C_COUNTER] == 0.0
     # the phase the check computes: k ω_f(Φ_min) Δt over the interior nodes
     density, spacing = f._stiffness_inputs(model)
     phi_min = float(f.field.porosity[1:-1].min())

@@ -142,13 +142,13 @@ def test_with_fewer_threads_than_blocks_the_two_region_kernel_runs(packed):
 
 @needs_threads
 def test_team_handshake_never_lets_a_lone_block_go_on():
-    """The handshake of grains/team.py: with the blocks run concurrently every block goes
+    """The handshake of stepping/barrier.py: with the blocks run concurrently every block goes
     on; run one after another (one thread) every block gives up, after a bounded wait, and
     the abort flag is raised so no later barrier can wait forever."""
     import numba
     from numba import njit, prange
 
-    from poregrain.grains import team
+    from poregrain.stepping import barrier as team
 
     @njit(parallel=True)
     def join(sync, out):
