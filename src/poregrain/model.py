@@ -18,7 +18,7 @@ from .grains import parameters as gp
 from .grains.hertz_mindlin import HertzMindlin
 from .grains.neighbours import PairList
 from .grains.packing import layer_porosity
-from .state import Box, GrainState
+from .state import Box, GrainState, WallState
 from .stepping.arrays import GrainArrays, PairArrays, dry_fluid
 from .stepping.execution import Serial, Threads
 from .walls.shear_walls import ShearWalls
@@ -126,7 +126,9 @@ class Model:
         self.execution = Threads(n) if self.parallel else Serial()
         self._dry_fluid = dry_fluid()
         self.info = np.zeros(2, dtype=np.int64)
+        #: the walls' state and last contact forces (named slots ``gp.W_*``; `walls_state`)
         self.wall = np.zeros(gp.N_WALL)
+        self.walls_state = WallState(self.wall)
         self.wall[gp.W_Y_BOTTOM] = box.y_bottom
         self.wall[gp.W_Y_TOP] = box.y_top
         self.steps = 0
@@ -381,7 +383,8 @@ class Model:
         s = self.state
         area = self.box.area
         sigma = self.walls.normal_stress
-        tau = -self.wall[gp.W_FX_TOP] / area
+        fx_top, fy_top = self.walls_state.contact_top
+        tau = -fx_top / area
         pairs, fn, _ = self.contact_forces()
         nf = s.n_free
         if nf:
@@ -396,7 +399,7 @@ class Model:
             "porosity": layer_porosity(s, self.box),
             "wall_height": self.box.height,
             "shear_stress": float(tau),
-            "normal_stress": float(self.wall[gp.W_FY_TOP] / area),
+            "normal_stress": float(fy_top / area),
             "friction": float(tau / sigma) if sigma > 0 else float("nan"),
             "coordination": coord,
             "kinetic_energy": ke,

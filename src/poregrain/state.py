@@ -120,3 +120,55 @@ class Box:
     def area(self) -> float:
         """Wall area L_x h that converts forces to stresses [m²]."""
         return self.length * self.thickness
+
+
+class WallState:
+    """The walls' state, a named view of the model's ``wall`` array (the slots ``W_*`` of
+    :mod:`poregrain.grains.parameters`, which the kernels read and write in place).
+
+    State: ``y_bottom``, ``y_top`` [m], ``v_top`` [m/s] (vertical speed of the top wall),
+    ``travel`` [m] (x travel of the top wall), ``fluid_top``, ``fluid_bottom`` [N] (fluid
+    forces along +y on the walls, computed at the end of a step for the next). Outputs of the
+    last step: ``contact_top``, ``contact_bottom`` (F_x, F_y) [N] on each wall.
+    """
+
+    def __init__(self, array: np.ndarray) -> None:
+        from .grains import parameters as gp
+
+        self.array = array
+        self._gp = gp
+
+    def _get(self, slot: int) -> float:
+        return float(self.array[slot])
+
+    @property
+    def y_bottom(self) -> float:
+        return self._get(self._gp.W_Y_BOTTOM)
+
+    @property
+    def y_top(self) -> float:
+        return self._get(self._gp.W_Y_TOP)
+
+    @property
+    def v_top(self) -> float:
+        return self._get(self._gp.W_V_TOP)
+
+    @property
+    def travel(self) -> float:
+        return self._get(self._gp.W_TRAVEL)
+
+    @property
+    def fluid_top(self) -> float:
+        return self._get(self._gp.W_FLUID_TOP)
+
+    @property
+    def fluid_bottom(self) -> float:
+        return self._get(self._gp.W_FLUID_BOTTOM)
+
+    @property
+    def contact_top(self) -> tuple[float, float]:
+        return self._get(self._gp.W_FX_TOP), self._get(self._gp.W_FY_TOP)
+
+    @property
+    def contact_bottom(self) -> tuple[float, float]:
+        return self._get(self._gp.W_FX_BOTTOM), self._get(self._gp.W_FY_BOTTOM)

@@ -250,3 +250,43 @@ def test_fluid_step_callable_from_compiled_loop_and_packing():
     # the bottom reservoir at 2 Pa leaks in through the boundary layer: P rises toward 2 Pa
     assert 0.0 < f.pressure.mean() < 2.0 and fb < 0.0
     assert f.clock[K.C_N_SOLVES] == 5
+
+
+def test_state_is_named_and_old_checkpoint_layout_is_converted():
+    """The fluid's state by name (FluidState: views of the same arrays the kernels use),
+    checkpoints keep state only (no solve scratch), and a state in the layout written
+    before 2026-12-16 (one ``work`` array: the clock, then the node blocks) restores to the
+    same continuation."""
+    import poregrain as pg
+    import reference_kernels as K
+
+    state, box, _ = pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    fluid = pg.PoreFluid(permeability_prefactor=4.6e-13, top=pg.Undrained(), substeps=3)
+
+    def model():
+        return pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
+                        fluid=fluid)  # fmt: skip
+
+    m = model()
+    dt = m.stable_dt()
+    m.advance(301, dt)
+    f = m.fluid.field
+    assert f.state.pressure is f.pressure and f.state.clock is f.clock
+    assert np.shares_memory(f.state.gradient, f.work)
+    saved = m.get_state()
+    assert "fluid_work" not in saved and saved["fluid_blocks"].shape == (3, f.nx * f.ny)
+    old = {k: v for k, v in saved.items() if k not in ("fluid_clock", "fluid_blocks")}
+    work = np.zeros(K.N_CLOCK + f.work.size)
+    n = f.nx * f.ny
+    work[: K.N_CLOCK] = saved["fluid_clock"]
+    for row, b in enumerate(K.STATE_BLOCKS):
+        work[K.N_CLOCK + b * n : K.N_CLOCK + (b + 1) * n] = saved["fluid_blocks"][row]
+    old["fluid_work"] = work
+    results = []
+    for st in (saved, old):
+        r = model()
+        r.set_state(st)
+        r.advance(200, dt)
+        results.append(r.get_state())
+    for key in ("position", "velocity", "fluid_pressure", "fluid_clock", "ext"):
+        assert np.array_equal(results[0][key], results[1][key]), key

@@ -11,6 +11,7 @@ from their compiled loops with the `FluidArrays` that `FluidField.arrays` return
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -18,6 +19,33 @@ from poregrain.fluid import layout as K
 from poregrain.fluid.boundary_conditions import Drained, PartiallyDrained, Undrained
 from poregrain.fluid.pore_fluid import PoreFluid
 from poregrain.fluid.step import fluid_init, fluid_step, refresh_gradient
+
+
+@dataclass
+class FluidState:
+    """The pore fluid's state (what a checkpoint keeps; the rest of the work array is the
+    scratch of one solve).
+
+    Args:
+        pressure: (ny, nx) excess pore pressure P [Pa].
+        porosity: (ny, nx) Φ [-] at the last solve; ``porosity_prev`` the one before.
+        clock: (`layout.N_CLOCK`,) sub-step counter, elapsed time [s], mean dΦ/dt [1/s],
+            solves, the walls' fluid forces at the last solve [N] and their change per step.
+        gradient: (2, ny, nx) the cached g = ∇P/(1−Φ) [Pa/m] (a view into the work array).
+        solid: (ny, nx) free-grain solid fraction of the last solve [-] (a view).
+        reference: (N, 2) grain positions at the last solve [m] (sub-steps).
+        held: (2, N, 2) each grain's fluid force at the last solve and its change per
+            grain step [N] (sub-steps).
+    """
+
+    pressure: np.ndarray
+    porosity: np.ndarray
+    porosity_prev: np.ndarray
+    clock: np.ndarray
+    gradient: np.ndarray
+    solid: np.ndarray
+    reference: np.ndarray
+    held: np.ndarray
 
 
 def _bc_code(bc, viscosity: float) -> tuple[int, float, float]:
@@ -117,13 +145,39 @@ class FluidField:
         self.clock = np.zeros(K.N_CLOCK)
         #: node blocks (the cached ∇P/(1−Φ) and solid fraction: state) and solve scratch
         self.work = np.zeros(K.work_size(self.nx, self.ny))
-        #: grain positions at the last solve (N, 2) [m]: with sub-steps, u_s is the mean
-        #: velocity since then (set by `initialize`)
-        self.reference = np.zeros((0, 2))
-        #: (2, N, 2): each grain's fluid force at the last solve and its change per grain step
-        #: [N] (sub-stepping extrapolates the forces between solves; set by `initialize`)
-        self.held = np.zeros((2, 0, 2))
+        n = self.nx * self.ny
+        #: the state, by name (`FluidState`; ``pressure``, ``clock``… are the same arrays)
+        self.state = FluidState(
+            self.pressure,
+            self.porosity,
+            self.porosity_prev,
+            self.clock,
+            self.work[K.B_GX * n : (K.B_GY + 1) * n].reshape((2, self.ny, self.nx)),
+            self.work[K.B_SOLID * n : (K.B_SOLID + 1) * n].reshape((self.ny, self.nx)),
+            np.zeros((0, 2)),  # set by `initialize`
+            np.zeros((2, 0, 2)),
+        )
         self._force = None
+
+    @property
+    def reference(self) -> np.ndarray:
+        """Grain positions at the last solve (N, 2) [m]: with sub-steps, u_s is the mean
+        velocity since then."""
+        return self.state.reference
+
+    @reference.setter
+    def reference(self, value: np.ndarray) -> None:
+        self.state.reference = value
+
+    @property
+    def held(self) -> np.ndarray:
+        """(2, N, 2): each grain's fluid force at the last solve and its change per grain
+        step [N] (sub-stepping extrapolates the forces between solves)."""
+        return self.state.held
+
+    @held.setter
+    def held(self, value: np.ndarray) -> None:
+        self.state.held = value
 
     # ---------------------------------------------------------------- geometry
     @property
@@ -268,11 +322,6 @@ class FluidField:
             "porosity_rate_mean": float(self.clock[K.C_MEAN_DPHIDT]),
         }
 
-    def _state_blocks(self) -> np.ndarray:
-        """View (3, ny·nx) of the work array's state blocks (``layout.STATE_BLOCKS``)."""
-        n = self.nx * self.ny
-        return np.stack([self.work[k * n : (k + 1) * n] for k in K.STATE_BLOCKS])
-
     def get_state(self) -> dict:
         """Copies of the fluid's state (not the scratch of a solve): everything a
         bit-identical restart needs."""
@@ -281,7 +330,9 @@ class FluidField:
             "porosity": self.porosity.copy(),
             "porosity_prev": self.porosity_prev.copy(),
             "clock": self.clock.copy(),
-            "blocks": self._state_blocks(),
+            "blocks": np.stack([self.state.gradient[0], self.state.gradient[1], self.state.solid])
+            .reshape(len(K.STATE_BLOCKS), -1)
+            .copy(),
             "reference": self.reference.copy(),
             "held": self.held.copy(),
             "iparams": self.iparams.copy(),

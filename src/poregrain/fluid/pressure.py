@@ -107,7 +107,7 @@ def staggered_divergence(div, ux, uy, v_bottom, v_top, nx, ny, dx, dy):
 
 @njit(cache=True, fastmath=FASTMATH)
 def update_nodes(phi, phi_prev, solid, P, div, dlog, perm, wall_b, wall_t, nx, ny, dx, dy,
-                 dt_f, solve, forcing, beta, kc, use_floor, k_floor, use_cap, k_cap):  # fmt: skip
+                 dt_f, solve, forcing, beta, law):  # fmt: skip
     """One fused pass over the (flat, ny·nx) nodes after the deposit; returns Σ_n w_n (Φ_n −
     Φ_prev,n) (w = 1 inside, 1/2 on the wall rows).
 
@@ -122,6 +122,7 @@ def update_nodes(phi, phi_prev, solid, P, div, dlog, perm, wall_b, wall_t, nx, n
     odds ratio rounds to 1, and a closed porosity cycle returns P; velocity_divergence (Eq. 15),
     ``ΔP = −Δt ∇·u_s/(βΦ)`` with ``div`` = ∇·u_s. ``dlog`` is scratch (ny·nx).
     """
+    kc, use_floor, k_floor, use_cap, k_cap = law  # Carman–Kozeny k_c, floor and cap
     n = nx * ny
     inv_area = 1.0 / (dx * dy)
     inv_half = 2.0 * inv_area
@@ -361,8 +362,8 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
     acc = update_nodes(
         phi.reshape(n), phi_prev.reshape(n), solid, Pf, div, _flat_block(work, B_DLOG, nx, ny),
         perm, line[0:nx], line[m : m + nx], nx, ny, dx, dy, dt_f, solve, forcing, beta,
-        rparams[RP_KC], iparams[IP_USE_FLOOR] != 0, rparams[RP_K_FLOOR],
-        iparams[IP_USE_CAP] != 0, rparams[RP_K_CAP],
+        (rparams[RP_KC], iparams[IP_USE_FLOOR] != 0, rparams[RP_K_FLOOR],
+         iparams[IP_USE_CAP] != 0, rparams[RP_K_CAP]),
     )  # fmt: skip
     # area-weighted mean dΦ/dt over the interval (diagnostic)
     clock[C_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f

@@ -208,17 +208,17 @@ def deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
         ux[:] = 0.0
         uy[:] = 0.0
     return deposit_range(0, pos.shape[0], solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
-                         n_free, n_bottom, nx, ny, inv_dx, inv_dy, y_bottom, velocity, mean,
+                         n_free, n_bottom, (nx, ny, inv_dx, inv_dy, y_bottom), velocity, mean,
                          inv_dtf, length)  # fmt: skip
 
 
 @njit(inline="always")
 def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
-                  n_bottom, nx, ny, inv_dx, inv_dy, y_bottom, velocity, mean, inv_dtf,
-                  length):  # fmt: skip
+                  n_bottom, grid, velocity, mean, inv_dtf, length):  # fmt: skip
     """The body of `deposit_grains` for grains ``lo:hi``, adding into the outputs (not
     zeroed). Wall grains are placed on their wall row; returns (v_bottom, v_top) of the wall
     grains met (0 otherwise)."""
+    nx, ny, inv_dx, inv_dy, y_bottom = grid  # the grid: nodes, 1/spacings [1/m], y_0 [m]
     n_wall0 = n_free + n_bottom
     half = 0.5 * length
     v_bottom = 0.0

@@ -255,8 +255,8 @@ def deposit_block(g0, g1, mine, g, fl, n_free, n_bottom, length, y_bottom, y_top
     o_end = nn + 2 * nx + velocity_size(nx, ny)
     return deposit_range(g0, g1, mine[0:nn], mine[nn : nn + nx], mine[nn + nx : o_ux],
                          mine[o_ux:o_uy], mine[o_uy:o_end], g.pos, g.vel, fl.ref, g.radius,
-                         n_free, n_bottom, nx, ny, nx / length, (ny - 1) / (y_top - y_bottom),
-                         y_bottom, needs_velocity(fl.fip), fl.fip[IP_SUBSTEPS] > 1, 1.0 / dt_f,
+                         n_free, n_bottom, (nx, ny, nx / length, (ny - 1) / (y_top - y_bottom),
+                         y_bottom), needs_velocity(fl.fip), fl.fip[IP_SUBSTEPS] > 1, 1.0 / dt_f,
                          length)  # fmt: skip
 
 
