@@ -4,16 +4,17 @@ re-exports the package's fluid kernels and layout, so tests read ``K.<name>`` fo
 
 from __future__ import annotations
 
+# ruff: noqa: F403, F405  (re-exports the package kernels for the tests)
 import numpy as np
 from numba import njit
 
-from poregrain.fluid.layout import *  # noqa: F403
 from poregrain.fluid.laws import *  # noqa: F403
+from poregrain.fluid.laws import _permeability
+from poregrain.fluid.layout import *  # noqa: F403
+from poregrain.fluid.layout import _flat_block, _line_block, _node_block, _velocity_blocks  # noqa: F401
 from poregrain.fluid.pressure import *  # noqa: F403
 from poregrain.fluid.step import *  # noqa: F403
 from poregrain.fluid.transfer import *  # noqa: F403
-from poregrain.fluid.layout import _flat_block, _line_block, _node_block, _velocity_blocks  # noqa: F401
-from poregrain.fluid.laws import _permeability
 
 
 @njit(cache=True, fastmath=FASTMATH)

@@ -222,10 +222,10 @@ def test_restart_is_bit_identical():
 
 def test_fluid_step_callable_from_compiled_loop_and_packing():
     """The grain engine calls fluid_step from its own @njit loop with FluidField.arrays()."""
+    import reference_kernels as K
     from numba import njit
 
     from poregrain.fluid import PartiallyDrained, pack_parameters
-    import reference_kernels as K
 
     @njit
     def engine_loop(n, fl, pos, vel, radius, volume, n_free, n_bottom, Lx, yb, yt, dt, force):
@@ -257,8 +257,9 @@ def test_state_is_named_and_old_checkpoint_layout_is_converted():
     checkpoints keep state only (no solve scratch), and a state in the layout written
     before 2026-12-16 (one ``work`` array: the clock, then the node blocks) restores to the
     same continuation."""
-    import poregrain as pg
     import reference_kernels as K
+
+    import poregrain as pg
 
     state, box, _ = pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
     fluid = pg.PoreFluid(permeability_prefactor=4.6e-13, top=pg.Undrained(), substeps=3)

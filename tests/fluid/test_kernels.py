@@ -2,9 +2,8 @@
 
 import numpy as np
 import pytest
-from fluid_lattice import compacted, make_lattice
-
 import reference_kernels as K
+from fluid_lattice import compacted, make_lattice
 
 BETA = 4.5e-10
 ETA = 1e-3

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import reference_kernels as K
 
 import poregrain as pg
-import reference_kernels as K
 from poregrain.fluid.pore_fluid import (
     AUTO_SUBSTEPS_MAX,
     AUTO_SUBSTEPS_PHASE,
@@ -122,6 +122,7 @@ def test_sub_stepped_kick_response_follows_the_every_step_solve(layer36):
 
 def test_node_phase_check_lowers_automatic_substeps(layer36):
     import reference_kernels as fk
+
     from poregrain.fluid.pore_fluid import AUTO_SUBSTEPS_PHASE, fluid_frequency
 
     state, box, _ = layer36
