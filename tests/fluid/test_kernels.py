@@ -2,9 +2,8 @@
 
 import numpy as np
 import pytest
+import reference_kernels as K
 from fluid_lattice import compacted, make_lattice
-
-from poregrain.fluid import kernels as K
 
 BETA = 4.5e-10
 ETA = 1e-3
