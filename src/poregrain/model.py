@@ -21,6 +21,7 @@ from .grains.packing import layer_porosity
 from .state import Box, GrainState, WallState
 from .stepping.arrays import GrainArrays, PairArrays, dry_fluid
 from .stepping.execution import Serial, Threads
+from .walls.loading import Loading, normal_load
 from .walls.shear_walls import ShearWalls
 
 #: `Model.max_height` in initial layer heights.
@@ -84,6 +85,8 @@ class Model:
             stops the run as unstable.
         parallel: use the multi-threaded kernels.
         drag: background drag rate [1/s] (packing preparation only).
+        loading: how the top wall is driven along x (:class:`poregrain.walls.loading.Loading`);
+            default: the constant V_sh of ``walls`` (the paper's runs).
     """
 
     def __init__(
@@ -99,6 +102,7 @@ class Model:
         overlap_limit: float = 0.2,
         parallel: bool = False,
         drag: float = 0.0,
+        loading: Loading | None = None,
     ) -> None:
         self.state = grains
         self.box = replace(box)  # the model moves the top wall: never mutate the caller's box
@@ -106,6 +110,8 @@ class Model:
         self.max_height = WALL_ESCAPE_FACTOR * (box.y_top - box.y_bottom)
         self.contact = contact or HertzMindlin(density=grains.density)
         self.walls = walls or ShearWalls()
+        self.loading = loading or Loading()
+        self.loading.check_against(self.walls.normal_stress)
         self.gravity = (float(gravity[0]), float(gravity[1]))
         self.buoyancy = bool(buoyancy)
         self.overlap_limit = float(overlap_limit)
@@ -176,13 +182,13 @@ class Model:
         rp[gp.R_Y_MARGIN] = 2.0 * r_max
         rp[gp.R_DRAG] = self.drag
         rp[gp.R_SPEED_CAP] = self.walls.max_compaction_speed
-        self.rp = rp
         ip = np.zeros(gp.N_INT, dtype=np.int64)
         ip[gp.I_DAMPING] = c.damping_code
         ip[gp.I_N_FREE] = s.n_free
         ip[gp.I_N_BOTTOM] = s.n_bottom
         ip[gp.I_N_TOP] = s.n_top
         ip[gp.I_TOP_MODE] = self.walls.top_code
+        self.rp = self.loading.pack(rp, ip)
         self.ip = ip
         if self.pairs.m:
             self._pair_constants()
@@ -404,6 +410,13 @@ class Model:
             "coordination": coord,
             "kinetic_energy": ke,
         }
+        if self.loading.kind != "velocity":  # the loading's imposed and measured quantities
+            w = self.wall
+            out["top_velocity"] = float(w[gp.W_V_X])
+            out["top_travel"] = float(w[gp.W_TRAVEL])
+            out["load_point"] = float(w[gp.W_LOAD_POINT])
+            out["drive_stress"] = float(w[gp.W_DRIVE] / area)
+            out["normal_load"] = float(normal_load(self.rp, self.ip, float(w[gp.W_TIME])) / area)
         if self.fluid is not None:
             out.update(self.fluid.diagnostics())
         return out
@@ -469,7 +482,9 @@ class Model:
         s.position[:] = state["position"]
         s.velocity[:] = state["velocity"]
         s.omega[:] = state["omega"]
-        self.wall[:] = state["wall"]
+        wall = np.asarray(state["wall"])
+        self.wall[:] = 0.0
+        self.wall[: wall.size] = wall  # (states before 2026-12-16 lack the loading's slots)
         self.disp[:] = state["disp"]
         self.ext[:] = state["ext"]
         self.box.y_top = float(state["box"][2])
@@ -487,6 +502,7 @@ class Model:
         out = {
             "contact": asdict(self.contact),
             "walls": asdict(self.walls),
+            "loading": asdict(self.loading),
             "top_wall_mass": self.top_wall_mass,
             "grains": {
                 "n_free": self.state.n_free,

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..walls.loading import advance_loading, normal_load, shear_velocity
 from .hertz_mindlin import hertz_mindlin, pair_coefficients
 from .parameters import (
     I_DAMPING,
@@ -32,10 +33,7 @@ from .parameters import (
     R_LENGTH,
     R_MU,
     R_OVERLAP_LIMIT,
-    R_SIGMA_N,
     R_SPEED_CAP,
-    R_V_SHEAR,
-    R_WALL_AREA,
     R_WALL_MASS,
     R_Y_LOW,
     R_Y_MARGIN,
@@ -44,6 +42,7 @@ from .parameters import (
     W_FX_TOP,
     W_FY_BOTTOM,
     W_FY_TOP,
+    W_TIME,
     W_TRAVEL,
     W_V_TOP,
     W_Y_TOP,
@@ -210,14 +209,15 @@ def integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
 
 
 @njit(inline="always")
-def top_wall_velocity(v_old, f_fluid, rp, ip, dt, fy_contacts):
+def top_wall_velocity(v_old, f_fluid, rp, ip, dt, fy_contacts, t):
     """The top wall's new vertical velocity [m/s] from its velocity ``v_old`` [m/s], the fluid
-    force ``f_fluid`` and the contact force ``fy_contacts`` on it along y [N] (see
-    `move_walls`); pure, so every thread of a team can evaluate it."""
+    force ``f_fluid`` and the contact force ``fy_contacts`` on it along y [N] under the normal
+    load at the loading's time ``t`` [s] (see `move_walls`); pure, so every thread of a team
+    can evaluate it."""
     mode = ip[I_TOP_MODE]
     if mode == 1:
         return 0.0
-    load = rp[R_SIGMA_N] * rp[R_WALL_AREA]
+    load = normal_load(rp, ip, t)
     acc = (fy_contacts + f_fluid - load) / rp[R_WALL_MASS]
     v = v_old + acc * dt
     if mode == 2:
@@ -232,15 +232,17 @@ def top_wall_velocity(v_old, f_fluid, rp, ip, dt, fy_contacts):
 
 @njit(inline="always")
 def move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length):
-    """Top wall: V_sh imposed along x; along y ``M ÿ = F_contacts + F_fluid − σ_n L_x h``
-    (mode 0), fixed (mode 1), or the same with drag and a speed cap (mode 2, preparation).
-    Returns the walls' largest |disp|²."""
-    wall[W_V_TOP] = top_wall_velocity(wall[W_V_TOP], wall[W_FLUID_TOP], rp, ip, dt,
-                                      wall[W_FY_TOP])  # fmt: skip
+    """Top wall: along x the loading's velocity (V_sh for the paper's runs); along y
+    ``M ÿ = F_contacts + F_fluid − σ_n L_x h`` (mode 0), fixed (mode 1), or the same with
+    drag and a speed cap (mode 2, preparation). Returns the walls' largest |disp|²."""
+    wall[W_V_TOP] = top_wall_velocity(
+        wall[W_V_TOP], wall[W_FLUID_TOP], rp, ip, dt, wall[W_FY_TOP], wall[W_TIME]
+    )
     vy = wall[W_V_TOP]
-    vx = rp[R_V_SHEAR]
+    vx = shear_velocity(wall, rp, ip, dt)  # the loading (poregrain.walls.loading)
     wall[W_Y_TOP] += vy * dt
     wall[W_TRAVEL] += vx * dt
+    advance_loading(wall, rp, ip, vx, dt)
     d2max = 0.0
     for g in range(n_free + n_bottom, n):
         vel[g, 0] = vx

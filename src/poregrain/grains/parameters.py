@@ -19,8 +19,12 @@ capped speed and drag).
 
 ``wall`` (float64, `N_WALL`): state — y_bottom, y_top [m], v_top [m/s], x travel of the top
 wall [m], the fluid forces on the top and bottom walls along +y [N] (computed at the end of
-a step, used by the next); outputs of the last step — the contact forces (F_x, F_y) on the
-top and on the bottom wall [N].
+a step, used by the next), the loading's time [s], the top wall's x velocity [m/s] and the
+spring-slider's load point [m]; outputs of the last step — the contact forces (F_x, F_y) on
+the top and on the bottom wall [N] and the loading's driving force along x [N].
+
+The loading slots (``R_LOAD_*``, ``I_LOADING``, ``I_N_SEGMENTS``, the segment table after
+``N_REAL``) are filled by :func:`poregrain.walls.loading.pack`.
 """
 
 from __future__ import annotations
@@ -43,7 +47,13 @@ R_Y_LOW = 13
 R_Y_MARGIN = 14
 R_DRAG = 15
 R_SPEED_CAP = 16
-N_REAL = 17
+# the loading of the top wall along x (poregrain.walls.loading; meaning by kind)
+R_LOAD_A = 17
+R_LOAD_B = 18
+R_LOAD_C = 19
+N_REAL = 20
+#: velocity-step segments (end time [s], V [m/s]) follow the fixed slots
+R_SEGMENTS = N_REAL
 
 # ip: integer parameters
 I_DAMPING = 0
@@ -51,7 +61,9 @@ I_N_FREE = 1
 I_N_BOTTOM = 2
 I_N_TOP = 3
 I_TOP_MODE = 4
-N_INT = 5
+I_LOADING = 5  # the loading kind (poregrain.walls.loading.KINDS)
+I_N_SEGMENTS = 6
+N_INT = 7
 
 # wall: state (0–3, 8–9) and the last step's contact forces (4–7)
 W_Y_BOTTOM = 0
@@ -64,4 +76,8 @@ W_FX_BOTTOM = 6
 W_FY_BOTTOM = 7
 W_FLUID_TOP = 8
 W_FLUID_BOTTOM = 9
-N_WALL = 10
+W_TIME = 10  # time since the loading started [s]
+W_V_X = 11  # x velocity of the top wall [m/s]
+W_LOAD_POINT = 12  # x of the spring-slider's load point [m]
+W_DRIVE = 13  # the driving force along x of the spring or the imposed stress [N] (output)
+N_WALL = 14

@@ -62,6 +62,7 @@ from poregrain.grains.parameters import (
     R_Y_MARGIN,
     W_FLUID_BOTTOM,
     W_FLUID_TOP,
+    W_TIME,
     W_V_TOP,
     W_Y_BOTTOM,
     W_Y_TOP,
@@ -319,7 +320,8 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
     for s in range(n_steps):
         y_top = wall[W_Y_TOP]
         y_bottom = wall[W_Y_BOTTOM]
-        v_top_old = wall[W_V_TOP]  # block 0 updates it in phase B
+        v_top_old = wall[W_V_TOP]  # block 0 updates it (and the time) in phase B
+        t_old = wall[W_TIME]
         if pending:
             fresh = True
             pending = False
@@ -356,7 +358,7 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
         if fluid_on:  # the top wall's new height, as the walls' own update computes it
             fyt = team_top_contact_force(acc, n_wall0, n)
             y_top_new += engine.top_wall_velocity(v_top_old, wall[W_FLUID_TOP], rp, ip, dt,
-                                                  fyt) * dt  # fmt: skip
+                                                  fyt, t_old) * dt  # fmt: skip
         lo_y = rp[R_Y_LOW]
         hi_y = y_top + rp[R_Y_MARGIN]
         d2max, nbad = team_integrate(g0, g1, acc, tch, g, rp, dt, lo_y, hi_y)
