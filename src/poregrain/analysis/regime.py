@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+from poregrain.fluid.laws import carman_kozeny as law
+
 __all__ = [
     "DEFAULT_LAMBDA",
     "DRAINED",
@@ -121,7 +123,7 @@ def carman_kozeny(phi: float, kc: float) -> float:
     """
     phi = _porosity("phi", phi)
     kc = _positive("kc", kc, "m^2")
-    return kc * (1.0 + 2.0 * phi) ** 3 / (1.0 - phi) ** 2
+    return law.py_func(phi, kc)  # the one definition, poregrain.fluid.laws
 
 
 def internal_diffusivity(k_i: float, beta: float, eta: float, phi: float) -> float:

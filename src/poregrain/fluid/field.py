@@ -66,7 +66,7 @@ def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.
     (codes ``kernels.BC_*``, ``FORCING_*``, ``MODE_*``; hold = 0).
     rparams: [β [1/Pa], η [Pa s], k_c [m²], k_floor [m²], k_cap [m²], P_b bottom [Pa],
     k_b/(ηδ) bottom [m/(Pa s)], P_b top [Pa], k_b/(ηδ) top [m/(Pa s)]], then the `PoreFluid`
-    fields declared ``metadata={"kernel": True}`` (``layout.KERNEL_FIELDS``; None → NaN).
+    fields declared ``parameter(..., kernel=True)`` (``layout.KERNEL_FIELDS``; None → NaN).
     """
     ip = np.zeros(K.N_IPARAMS, dtype=np.int64)
     rp = np.zeros(K.N_REAL, dtype=np.float64)

@@ -11,7 +11,10 @@ from numba import njit
 
 @njit(inline="always")
 def carman_kozeny(phi, kc):
-    """Carman–Kozeny permeability [m²], Goren et al. (2011) Eq. 24.
+    """Carman–Kozeny permeability [m²], Goren et al. (2011) Eq. 24 — the package's one
+    definition: Python code calls it as ``carman_kozeny.py_func`` (no compilation), e.g.
+    :meth:`poregrain.fluid.PoreFluid.permeability` and
+    :func:`poregrain.analysis.regime.carman_kozeny`.
 
     .. math:: k = k_c \\frac{(1 + 2\\Phi)^3}{(1 - \\Phi)^2}
 

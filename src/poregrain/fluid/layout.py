@@ -2,7 +2,7 @@
 
 - ``iparams`` (int64) and ``rparams`` (float64): the ``IP_*`` and ``RP_*`` slots below, filled
   by :func:`poregrain.fluid.field.pack_parameters`. After the fixed ``RP_*`` slots come the
-  `PoreFluid` fields declared with ``metadata={"kernel": True}``, in declaration order: a
+  `PoreFluid` fields declared with ``parameter(..., kernel=True)``, in declaration order: a
   kernel reads such a field at ``rparams[real_slot("name")]`` (so a new kernel-visible fluid
   parameter is its field in ``pore_fluid.py`` and its use in the kernel).
 - ``clock`` (float64, `N_CLOCK`): the fluid's scalar state, the ``C_*`` slots (sub-step
@@ -16,11 +16,11 @@
 from __future__ import annotations
 
 from collections import namedtuple
-from dataclasses import fields
 
 from numba import njit
 
 from poregrain.fluid.pore_fluid import PoreFluid
+from poregrain.parameters import fields_of
 
 #: The arrays of the fluid a driver and `poregrain.fluid.step.fluid_step` read: P, Φ, Φ at the
 #: last solve (ny, nx) [Pa], [-], [-]; the clock (`N_CLOCK`) and the work array; the packed
@@ -71,8 +71,8 @@ FORCING_VELOCITY_DIVERGENCE = 1
 MODE_COUPLED = 0
 MODE_PRESCRIBED = 1
 
-#: `PoreFluid` fields packed after the fixed ``RP_*`` slots (``metadata={"kernel": True}``)
-KERNEL_FIELDS = tuple(f.name for f in fields(PoreFluid) if f.metadata.get("kernel"))
+#: `PoreFluid` fields packed after the fixed ``RP_*`` slots (``parameter(..., kernel=True)``)
+KERNEL_FIELDS = tuple(f.name for f in fields_of(PoreFluid) if f.kernel)
 N_REAL = N_RPARAMS + len(KERNEL_FIELDS)
 
 

@@ -23,6 +23,7 @@ from poregrain.fluid.boundary_conditions import (
     PartiallyDrained,
     Undrained,
 )
+from poregrain.fluid.laws import carman_kozeny
 from poregrain.parameters import parameter, validate_parameters
 
 FORCINGS = ("porosity_rate", "velocity_divergence")
@@ -196,7 +197,7 @@ class PoreFluid:
     def permeability(self, porosity: float) -> float:
         """Carman–Kozeny permeability k(Φ) [m²], Eq. 24, with the floor/cap applied."""
         phi = float(porosity)
-        k = self.permeability_prefactor * (1.0 + 2.0 * phi) ** 3 / (1.0 - phi) ** 2
+        k = carman_kozeny.py_func(phi, self.permeability_prefactor)
         if self.permeability_floor is not None:
             k = max(k, self.permeability_floor)
         if self.permeability_cap is not None:
