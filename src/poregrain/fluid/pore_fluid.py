@@ -170,6 +170,18 @@ class PoreFluid:
         minimum=0,
         note="0 = automatic from the fluid's stiffness and dt, at most 8",
     )
+    cavitation_pressure: float | None = parameter(
+        None,
+        unit="Pa",
+        doc="cavitation floor: the lowest excess pore pressure the fluid can reach, "
+        "-(hydrostatic - vapour pressure) at the layer's depth (about -rho_f g z: -1.96e6 Pa "
+        "at 200 m); below it the pore water cavitates and P stays at the floor",
+        maximum=0.0,
+        exclusive_maximum=True,
+        off=0.0,
+        note="0 = off (the paper's model: no floor)",
+        kernel=True,
+    )
 
     def __post_init__(self):
         validate_parameters(self, "fluid")

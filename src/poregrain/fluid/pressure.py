@@ -55,8 +55,12 @@ from .layout import (
     _line_block,
     _velocity_blocks,
     needs_velocity,
+    real_slot,
 )
 from .transfer import wall_fluid_forces
+
+#: the cavitation floor of `PoreFluid` [Pa] (NaN: off), a kernel-visible field
+RP_CAVITATION = real_slot("cavitation_pressure")
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -378,6 +382,11 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
             rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
             rparams[RP_COND_TOP],
         )  # fmt: skip
+        floor = rparams[RP_CAVITATION]
+        if floor == floor:  # the cavitation floor (NaN: off): vapour fills what water cannot
+            for k in range(n):
+                if Pf[k] < floor:
+                    Pf[k] = floor
     gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf, solid,
                    nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom))  # fmt: skip
     fb = 0.0
