@@ -23,6 +23,7 @@ from ..walls.loading import advance_loading, normal_load, shear_velocity
 from .hertz_mindlin import hertz_mindlin, pair_coefficients
 from .parameters import (
     I_DAMPING,
+    I_LOADING,
     I_N_BOTTOM,
     I_N_FREE,
     I_TOP_MODE,
@@ -34,6 +35,7 @@ from .parameters import (
     R_MU,
     R_OVERLAP_LIMIT,
     R_SPEED_CAP,
+    R_V_SHEAR,
     R_WALL_MASS,
     R_Y_LOW,
     R_Y_MARGIN,
@@ -239,10 +241,15 @@ def move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, len
         wall[W_V_TOP], wall[W_FLUID_TOP], rp, ip, dt, wall[W_FY_TOP], wall[W_TIME]
     )
     vy = wall[W_V_TOP]
-    vx = shear_velocity(wall, rp, ip, dt)  # the loading (poregrain.walls.loading)
-    wall[W_Y_TOP] += vy * dt
-    wall[W_TRAVEL] += vx * dt
-    advance_loading(wall, rp, ip, vx, dt)
+    if ip[I_LOADING] == 0:  # constant V_sh (Table 1): nothing to integrate
+        vx = rp[R_V_SHEAR]
+        wall[W_TRAVEL] += vx * dt
+    else:  # the loading's law (poregrain.walls.loading)
+        vx = shear_velocity(wall, rp, ip, dt)
+        wall[W_TRAVEL] += vx * dt
+        advance_loading(wall, rp, ip, vx, dt)
+    y_top = wall[W_Y_TOP] + vy * dt
+    wall[W_Y_TOP] = y_top
     d2max = 0.0
     for g in range(n_free + n_bottom, n):
         vel[g, 0] = vx
@@ -254,7 +261,7 @@ def move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, len
         elif x < 0.0:
             x += length
         pos[g, 0] = x
-        pos[g, 1] = wall[W_Y_TOP]
+        pos[g, 1] = y_top
         ddx = disp[g, 0] + vx * dt
         ddy = disp[g, 1] + vy * dt
         disp[g, 0] = ddx
