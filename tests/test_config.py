@@ -93,7 +93,8 @@ def test_toml_file_round_trip(tmp_path: Path) -> None:
 
 def test_list_presets() -> None:
     presets = list_presets()
-    assert list(presets) == ["demo", *TABLE1_NAMES]
+    protocols = ["cyclic-soil", "spring-slider", "stress-ramp", "velocity-steps"]
+    assert list(presets) == ["demo", *TABLE1_NAMES, *protocols]
     assert all(text for text in presets.values())
 
 
@@ -299,7 +300,7 @@ def _bad_values() -> list[tuple[str, str, Any]]:
                     cases.append((section, key, f.type(f.minimum)))
             if f.maximum is not None:
                 cases.append((section, key, f.type(f.maximum + 1)))
-                if f.exclusive_maximum:
+                if f.exclusive_maximum and f.maximum != f.off:  # the off value is allowed
                     cases.append((section, key, f.type(f.maximum)))
     return cases
 
@@ -573,6 +574,9 @@ def _valid_value(section: str, key: str) -> st.SearchStrategy[Any]:
         return _valid_subtable()
     if f.type is bool:
         return st.booleans()
+    if f.type is list:  # e.g. loading.segments: [[duration > 0, V], ...]
+        pair = st.tuples(st.floats(1e-6, 1.0), st.floats(-10.0, 10.0)).map(list)
+        return st.lists(pair, min_size=1, max_size=4)
     if f.type is str:
         # valid text: no NUL and no unpaired surrogates (TOML cannot hold them)
         text = st.text(
@@ -618,7 +622,20 @@ def _valid_config(draw: st.DrawFn) -> dict[str, Any]:
     run = data.get("run", {})
     if run.get("dt", 0.0) > run.get("duration", 0.02):
         run["dt"] = 0.0
+    loading = data.get("loading", {})
+    kind = loading.get("kind", "velocity")
+    if kind != "velocity":  # the kind's own requirements (walls/loading.py)
+        loading.update(_LOADING_VALID[kind])
     return data
+
+
+#: a valid table for every loading kind besides "velocity"
+_LOADING_VALID = {
+    "velocity_steps": {"segments": [[0.01, 0.3], [0.01, 1.0]]},
+    "spring_slider": {"stiffness": 1e8, "load_velocity": 0.1},
+    "stress": {"stress": 1e5, "stress_rate": 0.0},
+    "cyclic": {"amplitude": 1e-3, "frequency": 10.0, "normal_amplitude": 0.0},
+}
 
 
 def _assert_config_or_error(data: Any) -> Config | None:

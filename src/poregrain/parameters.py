@@ -104,6 +104,8 @@ class Field:
             return "true or false"
         if self.type is dict:
             return "a table"
+        if self.type is list:
+            return "an array of [number, …] arrays" + (f" [{self.unit}]" if self.unit else "")
         if self.type is str:
             if self.choices is not None:
                 return "one of " + ", ".join(f'"{c}"' for c in self.choices)
@@ -159,6 +161,8 @@ class Field:
             raise Problem("has the wrong type", f"{type_name(value)}, expected a boolean")
         if self.type is str:
             return self._check_str(value)
+        if self.type is list:
+            return self._check_list(value)
         if isinstance(value, bool | np.bool_):
             raise Problem("has the wrong type", "bool, expected a number")
         if self.type is int:
@@ -186,6 +190,28 @@ class Field:
         if not (self.off is not None and number == self.off) and not self._in_range(number):
             raise Problem("is out of range")
         return number
+
+    def _check_list(self, value: Any) -> list:
+        """An array of arrays of finite numbers (e.g. ``[[duration, V], …]``), as lists."""
+        if not isinstance(value, list | tuple):
+            raise Problem("has the wrong type", f"{type_name(value)}, expected an array")
+        out = []
+        for row in value:
+            if not isinstance(row, list | tuple):
+                raise Problem(
+                    "has the wrong type", f"an element is {type_name(row)}, expected an array"
+                )
+            items = []
+            for x in row:
+                if isinstance(x, bool | np.bool_) or not isinstance(x, int | float | np.number):
+                    raise Problem(
+                        "has the wrong type", f"{type_name(x)} in an array, expected a number"
+                    )
+                if not math.isfinite(float(x)):
+                    raise Problem("is not finite")
+                items.append(float(x))
+            out.append(items)
+        return out
 
     def _check_str(self, value: Any) -> str:
         if not isinstance(value, str):
@@ -378,7 +404,9 @@ def show_value(value: Any) -> str:
 
 
 def toml_value(value: Any) -> str:
-    """A bool, string, int or float as TOML text."""
+    """A bool, string, int, float or an array of them as TOML text."""
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):

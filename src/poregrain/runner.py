@@ -248,6 +248,7 @@ def build_model(
         gravity=(grav["x"], grav["y"]),
         buoyancy=grav["buoyancy"],
         parallel=config["run"]["parallel"],
+        loading=build(CONSTRUCTORS["loading"], config["loading"]),
     )
     if model.fluid is not None:
         # far beyond any physical pressure of the layer: a diagnosis, not a limit

@@ -52,6 +52,7 @@ from poregrain.analysis.measures import (
     steady_state,
     undrained_response,
 )
+from poregrain.analysis.protocols import analyze_protocol
 from poregrain.analysis.run_parameters import run_config, run_parameters
 from poregrain.analysis.series import linear_fit, pearson, pressure_extremum
 from poregrain.json_data import plain as jsonable
@@ -96,9 +97,11 @@ def analyze_run(
     Returns:
         ``{"run", "directory", "parameters", "correlations", "extremum_slope",
         "window_scan", "transfer_function", "undrained", "profiles", "liquefaction",
-        "steady", "figures"}``; ``liquefaction`` holds the events by the sustained
-        criterion (:func:`poregrain.analysis.drained.sustained_events`) and, under
-        ``raw``, every μ_a ≤ 0 dip (:func:`liquefaction_events`).
+        "steady", "figures"}`` (and ``"protocol"``, the measures of a loading protocol,
+        :func:`poregrain.analysis.protocols.analyze_protocol`); ``liquefaction`` holds the
+        events by the sustained criterion
+        (:func:`poregrain.analysis.drained.sustained_events`) and, under ``raw``, every
+        μ_a ≤ 0 dip (:func:`liquefaction_events`).
 
     Raises:
         FileNotFoundError: no ``output.h5`` in ``directory``.
@@ -128,6 +131,10 @@ def analyze_run(
         "steady": steady_state(ts, params),
         "figures": [],
     }
+    config = run_config(root)
+    loading = (config or {}).get("loading", {})
+    if loading.get("kind", "velocity") != "velocity":  # the loading protocol's own measures
+        result["protocol"] = analyze_protocol(ts, loading, params["sigma_n"])
     if figures:
         from poregrain.plot.analysis import plot_analysis  # matplotlib only when drawing
 

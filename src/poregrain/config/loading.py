@@ -195,6 +195,15 @@ def _cross_checks(values: Mapping[str, Mapping[str, Any]]) -> list[ConfigError]:
     """Checks across tables without a parameter class."""
     problems: list[ConfigError] = []
     run = values["run"]
+    try:
+        loading = build(CONSTRUCTORS["loading"], values["loading"])
+    except ValueError:
+        loading = None  # (reported by the constructor checks)
+    if loading is not None:  # an imposed stress beyond any layer, σ_n(t) through zero
+        try:
+            loading.check_against(values["walls"]["normal_stress"], run["duration"])
+        except ConfigError as err:
+            problems.append(err)
     if run["dt"] > run["duration"]:
         problems.append(
             ConfigError(

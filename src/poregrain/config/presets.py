@@ -1,4 +1,5 @@
-"""The bundled presets (``src/poregrain/presets/*.toml``): demo, D1 … D12, U13, U14."""
+"""The bundled presets (``src/poregrain/presets/*.toml``): demo, D1 … D12, U13, U14 (Table 1),
+then the loading protocols (cyclic-soil, spring-slider, stress-ramp, velocity-steps)."""
 
 from __future__ import annotations
 
@@ -19,9 +20,10 @@ def preset_files() -> dict[str, Any]:
 
 
 def _natural(name: str) -> tuple[Any, ...]:
-    """Sort key: ``demo`` first, then ``D1, D2, …, D12, U13, U14``."""
+    """Sort key: ``demo`` first, then ``D1, D2, …, D12, U13, U14``, then the others."""
     parts = re.split(r"(\d+)", name)
-    return (name[:1].isupper(), *(int(p) if p.isdigit() else p for p in parts))
+    group = 0 if name.split(".")[0] == "demo" else 1 if name[:1].isupper() else 2
+    return (group, *(int(p) if p.isdigit() else p for p in parts))
 
 
 def resolve_preset(name: Any) -> str:
@@ -49,12 +51,13 @@ def read_preset(name: str) -> dict[str, Any]:
 
 
 def list_presets() -> dict[str, str]:
-    """``{name: description}`` of the bundled presets: ``demo``, ``D1`` … ``D12``, ``U13``, ``U14``.
+    """``{name: description}`` of the bundled presets: ``demo``, ``D1`` … ``D12``, ``U13``,
+    ``U14``, then the loading protocols.
 
     Example:
         >>> presets = list_presets()
-        >>> list(presets)[:3], list(presets)[-2:]
-        (['demo', 'D1', 'D2'], ['U13', 'U14'])
+        >>> list(presets)[:3], list(presets)[14:16]
+        (['demo', 'D1', 'D2'], ['U14', 'cyclic-soil'])
     """
     out = {}
     for name, file in preset_files().items():

@@ -19,10 +19,16 @@ from poregrain.fluid.boundary_conditions import BOUNDARY_KINDS
 from poregrain.fluid.pore_fluid import PoreFluid
 from poregrain.grains.hertz_mindlin import HertzMindlin
 from poregrain.parameters import Field, fields_of
+from poregrain.walls.loading import Loading
 from poregrain.walls.shear_walls import ShearWalls
 
 #: Configuration table → the parameter class built from it (``runner.build_model``).
-CONSTRUCTORS: dict[str, type] = {"grains": HertzMindlin, "walls": ShearWalls, "fluid": PoreFluid}
+CONSTRUCTORS: dict[str, type] = {
+    "grains": HertzMindlin,
+    "walls": ShearWalls,
+    "loading": Loading,
+    "fluid": PoreFluid,
+}
 
 #: What a sub-table (a ``dict`` field) may hold: ``kind`` → the class built from it.
 SUBTABLE_KINDS: dict[str, type] = dict(BOUNDARY_KINDS)
@@ -158,6 +164,8 @@ _EXTRA: dict[str, tuple[Field, ...]] = {
 _TABLE_DOC = {
     "grains": "Hertz–Mindlin contact law and grain material (Eqs. 4–7).",
     "walls": "Rough shear walls: bottom fixed, top under σ_n moving at V_sh.",
+    "loading": "How the top wall is driven along x (walls/loading.py): constant V_sh (Table 1), "
+    "velocity steps, spring-slider, stress control, cyclic shear.",
     "fluid": "Pore fluid: Eq. 15 on a grid, Carman–Kozeny permeability (Eq. 24), boundaries.",
 }
 

@@ -23,13 +23,13 @@ time, x velocity, load point and driving force are slots of the wall state
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
+from poregrain.errors import ConfigError
 from poregrain.grains.parameters import (
     I_LOADING,
     I_N_SEGMENTS,
@@ -49,6 +49,7 @@ from poregrain.grains.parameters import (
     W_TRAVEL,
     W_V_X,
 )
+from poregrain.parameters import parameter, validate_parameters
 
 #: kind → code of the kernels
 KINDS = {"velocity": 0, "velocity_steps": 1, "spring_slider": 2, "stress": 3, "cyclic": 4}
@@ -58,10 +59,8 @@ VELOCITY, STEPS, SPRING, STRESS, CYCLIC = 0, 1, 2, 3, 4
 MAX_STRESS_RATIO = 2.0
 
 
-def _problem(key: str, value, what: str) -> ValueError:
-    from poregrain.errors import ConfigError
-
-    return ConfigError(f"loading.{key} = {value!r}: {what}")
+def _problem(key: str, value, what: str) -> ConfigError:
+    return ConfigError(f"loading.{key} = {value!r}: {what}", f"loading.{key}", value)
 
 
 @dataclass(frozen=True)
@@ -87,26 +86,36 @@ class Loading:
     poregrain.errors.ConfigError: loading.stiffness = -1.0: must be > 0 [Pa/m] for kind ...
     """
 
-    kind: str = "velocity"
-    segments: tuple = ()
-    stiffness: float = 0.0
-    load_velocity: float = 0.0
-    stress: float = 0.0
-    stress_rate: float = 0.0
-    amplitude: float = 0.0
-    frequency: float = 0.0
-    normal_amplitude: float = 0.0
+    kind: str = parameter(
+        "velocity",
+        doc="how the top wall is driven along x: constant V_sh (walls.shear_velocity), a "
+        "velocity history, a spring from a load point, an imposed shear stress, or cycles",
+        choices=tuple(KINDS),
+    )
+    segments: tuple = parameter(
+        type=list,
+        default_factory=list,
+        unit="s, m/s",
+        doc="velocity_steps: [[duration, V], ...] segments (V = 0 holds); the last V goes on",
+    )
+    stiffness: float = parameter(
+        0.0, unit="Pa/m", doc="spring_slider: shear stiffness K of the spring per unit area"
+    )
+    load_velocity: float = parameter(
+        0.0, unit="m/s", doc="spring_slider: velocity V_lp of the load point"
+    )
+    stress: float = parameter(0.0, unit="Pa", doc="stress: imposed shear stress τ0 at t = 0")
+    stress_rate: float = parameter(0.0, unit="Pa/s", doc="stress: dτ/dt (0 = constant τ)")
+    amplitude: float = parameter(
+        0.0, unit="m", doc="cyclic: displacement amplitude X0 of x(t) = X0 (1 − cos 2πft)"
+    )
+    frequency: float = parameter(0.0, unit="Hz", doc="cyclic: frequency f", minimum=0.0)
+    normal_amplitude: float = parameter(
+        0.0, unit="Pa", doc="cyclic: amplitude Δσ of σ_n(t) = σ_n + Δσ sin 2πft (0 = constant)"
+    )
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise _problem("kind", self.kind, f"must be one of {', '.join(KINDS)}")
-        for f in dataclasses.fields(self):
-            if f.name in ("kind", "segments"):
-                continue
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise _problem(f.name, v, "must be a finite number")
-            object.__setattr__(self, f.name, float(v))
+        validate_parameters(self, "loading")
         segs = tuple(tuple(float(x) for x in s) for s in self.segments)
         object.__setattr__(self, "segments", segs)
         k = self.kind
@@ -115,7 +124,7 @@ class Loading:
                 raise _problem("segments", list(segs), 'must list at least one [duration, '
                                'velocity] pair for kind "velocity_steps"')  # fmt: skip
             for i, s in enumerate(segs):
-                if len(s) != 2 or not all(math.isfinite(x) for x in s):
+                if len(s) != 2:
                     raise _problem("segments", list(s), f"segment {i}: must be [duration, V]")
                 if s[0] <= 0.0:
                     raise _problem("segments", list(s), f"segment {i}: duration must be > 0 [s]")
