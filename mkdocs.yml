@@ -17,6 +17,7 @@ nav:
   - Physics: physics.md
   - Validation: validation.md
   - Reproduction: reproduction.md
+  - Loading protocols: protocols.md
   - API reference: api.md
 plugins:
   - search

@@ -135,3 +135,47 @@ def test_bad_loading_is_refused_naming_the_key(kw, key):
 def test_stress_above_what_a_layer_carries_is_refused(layer):
     with pytest.raises(ConfigError, match="loading.stress"):
         _model(layer, Loading("stress", stress=5 * 2.4e6))
+
+
+@pytest.mark.parametrize("kind", ["spring_slider", "cyclic"])
+def test_every_driver_runs_the_loading(layer, kind):
+    """The loading law sits in the walls' update every driver calls: the dry team
+    reproduces the two-region driver bit for bit, and both follow the serial one."""
+    import numba
+
+    from threads import advance_with_threads
+
+    if numba.get_num_threads() < 2:
+        pytest.skip("the team driver needs 2 threads")
+    state, box, _ = layer
+    runs = {}
+    for name, parallel, team in (("serial", False, False), ("regions", True, False),
+                                 ("team", True, True)):  # fmt: skip
+        m = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
+                     parallel=parallel, loading=LOADINGS[kind])  # fmt: skip
+        m.use_team = team
+        advance_with_threads(m, 1500)
+        runs[name] = m
+    assert np.array_equal(runs["team"].state.position, runs["regions"].state.position)
+    assert np.array_equal(runs["team"].wall, runs["regions"].wall)
+    assert np.abs(runs["team"].wall[gp.W_TRAVEL] - runs["serial"].wall[gp.W_TRAVEL]) < 1e-12
+
+
+def test_a_runaway_ends_the_run_by_its_criterion(tmp_path):
+    """Stress control above the dry layer's strength with loading.stop_velocity: the run
+    stops with stop_reason "criterion" and says why, its output intact."""
+    from poregrain.cli import main
+
+    out = tmp_path / "runaway"
+    rc = main(["run", "--preset", "stress-ramp", "--set", "fluid.enabled=false", "--set",
+               "layer.rows=8", "--set", "loading.stress=3e6", "--set", "loading.stress_rate=0",
+               "--set", "loading.stop_velocity=1.0", "--out", str(out), "--no-progress",
+               "--no-figures"])  # fmt: skip
+    assert rc == 0
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop_reason"] == "criterion" and "runaway" in summary["stop_detail"]
+    assert summary["simulated_time"] < summary["duration"]
+    ts = pg.write.hdf5.read_timeseries(out)
+    assert ts["top_velocity"][-1] > 1.0

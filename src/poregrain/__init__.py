@@ -35,6 +35,7 @@ from .schedules import (  # noqa: E402
 from .simulation import Callback, Simulation  # noqa: E402
 from .state import Box, GrainState  # noqa: E402
 from .version import __version__ as __version__  # noqa: E402  (own module: no circle)
+from .walls.loading import Loading  # noqa: E402
 from .walls.shear_walls import ShearWalls  # noqa: E402
 from .write.checkpoint import Checkpointer  # noqa: E402
 from .write.hdf5 import HDF5Writer  # noqa: E402
@@ -50,6 +51,7 @@ __all__ = [
     "HDF5Writer",
     "HertzMindlin",
     "IterationInterval",
+    "Loading",
     "Model",
     "Or",
     "PartiallyDrained",

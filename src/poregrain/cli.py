@@ -69,6 +69,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"{summary['steps']} steps ({summary['wall_time_s']:.1f} s, "
         f"{summary['grain_steps_per_s']:.3g} grain-steps/s)"
     )
+    if summary.get("stop_detail"):
+        print(f"  {summary['stop_detail']}")
     if head:
         print("steady part:", json.dumps(head, default=str)[:400])
     return 0

@@ -48,6 +48,7 @@ STOP_REASONS = (
     "signal",
     "instability",
     "error",
+    "criterion",
 )
 """Values ``Simulation.stop_reason`` takes after ``run`` (``None`` before)."""
 

@@ -33,6 +33,7 @@ from typing import Any
 from . import __version__
 from .config import CONSTRUCTORS, Config, build, load_config
 from .errors import ConfigError
+from .grains.parameters import W_V_X
 from .grains.preparation import prepare_layer
 from .json_data import write_json
 from .model import Model, time_step
@@ -388,6 +389,12 @@ def run_case(
             },
         )
     )
+    stop_v = model.loading.stop_velocity
+    if stop_v > 0:  # a runaway ends the run (walls/loading.py)
+        sim.add_stop_criterion(
+            lambda s: abs(float(s.model.wall[W_V_X])) > stop_v,
+            f"runaway: the top wall's x speed exceeded loading.stop_velocity = {stop_v:g} m/s",
+        )
     show = run["progress"] if progress is None else progress
     saved_ops = checkpoint_meta.get("operations")
     if saved_ops is None or any(str(t).endswith(".ProgressBar") for t in saved_ops):
@@ -415,6 +422,7 @@ def run_case(
     summary.update(
         {
             "stop_reason": sim.stop_reason,
+            "stop_detail": sim.stop_detail,
             "simulated_time": sim.clock.time,
             "duration": run["duration"],
             "complete": sim.stop_reason == "stop_time",

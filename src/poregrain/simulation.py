@@ -197,6 +197,9 @@ class Simulation:
         self._validate()
         self.clock = Clock()
         self.stop_reason: str | None = None
+        #: what a stop criterion said when ``stop_reason == "criterion"``
+        self.stop_detail: str | None = None
+        self._criteria: list[tuple[Callable[[Simulation], bool], str]] = []
         self.picked_up_from: Path | None = None
         self.run_start_iteration = 0
         self._entries: list[Entry] = []
@@ -383,10 +386,21 @@ class Simulation:
                 fired = True
         return fired
 
+    def add_stop_criterion(self, test: Callable[[Simulation], bool], detail: str) -> None:
+        """Stop the run (``stop_reason = "criterion"``, ``stop_detail = detail``) as soon as
+        ``test(simulation)`` is true; tested with the other stop criteria, between chunks of
+        steps (not an operation: not part of a checkpoint; the caller adds it again on
+        resume)."""
+        self._criteria.append((test, str(detail)))
+
     def _stop_now(self) -> str | None:
         clock = self.clock
         if self._signal is not None:
             return "signal"
+        for test, detail in self._criteria:
+            if test(self):
+                self.stop_detail = detail
+                return "criterion"
         if self.stop_iteration is not None and clock.iteration >= self.stop_iteration:
             return "stop_iteration"
         if self.stop_time is not None and time_reached(clock.time, self.stop_time):

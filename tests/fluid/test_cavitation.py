@@ -47,3 +47,22 @@ def test_cavitation_pressure_reaches_the_kernels_and_the_configuration():
     assert np.isnan(pack_parameters(pg.PoreFluid(), 4, 4)[1][RP_CAVITATION])
     with pytest.raises(ValueError, match="fluid.cavitation_pressure"):
         pg.PoreFluid(cavitation_pressure=1e5)
+
+
+def test_cavitation_conserves_the_fluid_volume():
+    """The floor never creates water: a node pulled below the floor stores the missing volume
+    as vapour, and compressing it back closes the vapour before the water is compressed."""
+    from poregrain.fluid.pressure import cavitate
+
+    beta, phi, floor = 4.5e-10, np.array([0.2, 0.2]), -1e6
+    P = np.array([-3e6, 0.5e6])
+    vapour = np.zeros(2)
+    cavitate(P, phi, vapour, floor, beta)
+    assert P[0] == floor and vapour[0] == pytest.approx(beta * 0.2 * 2e6)
+    assert P[1] == 0.5e6 and vapour[1] == 0.0
+    P[0] = floor + 1e6  # a compression worth half the vapour
+    cavitate(P, phi, vapour, floor, beta)
+    assert P[0] == floor and vapour[0] == pytest.approx(beta * 0.2 * 1e6)
+    P[0] = floor + 3e6  # more than the vapour left: the water takes the rest
+    cavitate(P, phi, vapour, floor, beta)
+    assert vapour[0] == 0.0 and P[0] == pytest.approx(floor + 2e6)

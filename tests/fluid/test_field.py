@@ -275,12 +275,13 @@ def test_state_is_named_and_old_checkpoint_layout_is_converted():
     assert f.state.pressure is f.pressure and f.state.clock is f.clock
     assert np.shares_memory(f.state.gradient, f.work)
     saved = m.get_state()
-    assert "fluid_work" not in saved and saved["fluid_blocks"].shape == (3, f.nx * f.ny)
+    blocks = saved["fluid_blocks"]
+    assert "fluid_work" not in saved and blocks.shape == (len(K.STATE_BLOCKS), f.nx * f.ny)
     old = {k: v for k, v in saved.items() if k not in ("fluid_clock", "fluid_blocks")}
     work = np.zeros(K.N_CLOCK + f.work.size)
     n = f.nx * f.ny
     work[: K.N_CLOCK] = saved["fluid_clock"]
-    for row, b in enumerate(K.STATE_BLOCKS):
+    for row, b in enumerate((K.B_GX, K.B_GY, K.B_SOLID)):  # the old layout: 9 node blocks
         work[K.N_CLOCK + b * n : K.N_CLOCK + (b + 1) * n] = saved["fluid_blocks"][row]
     old["fluid_work"] = work
     results = []

@@ -33,6 +33,8 @@ class FluidState:
             solves, the walls' fluid forces at the last solve [N] and their change per step.
         gradient: (2, ny, nx) the cached g = ∇P/(1−Φ) [Pa/m] (a view into the work array).
         solid: (ny, nx) free-grain solid fraction of the last solve [-] (a view).
+        vapour: (ny, nx) vapour of the cavitation floor, a fraction of the pore volume [-]
+            (a view; 0 without a floor).
         reference: (N, 2) grain positions at the last solve [m] (sub-steps).
         held: (2, N, 2) each grain's fluid force at the last solve and its change per
             grain step [N] (sub-steps).
@@ -44,6 +46,7 @@ class FluidState:
     clock: np.ndarray
     gradient: np.ndarray
     solid: np.ndarray
+    vapour: np.ndarray
     reference: np.ndarray
     held: np.ndarray
 
@@ -154,6 +157,7 @@ class FluidField:
             self.clock,
             self.work[K.B_GX * n : (K.B_GY + 1) * n].reshape((2, self.ny, self.nx)),
             self.work[K.B_SOLID * n : (K.B_SOLID + 1) * n].reshape((self.ny, self.nx)),
+            self.work[K.B_VAPOUR * n : (K.B_VAPOUR + 1) * n].reshape((self.ny, self.nx)),
             np.zeros((0, 2)),  # set by `initialize`
             np.zeros((2, 0, 2)),
         )
@@ -325,14 +329,13 @@ class FluidField:
     def get_state(self) -> dict:
         """Copies of the fluid's state (not the scratch of a solve): everything a
         bit-identical restart needs."""
+        n = self.nx * self.ny
         return {
             "pressure": self.pressure.copy(),
             "porosity": self.porosity.copy(),
             "porosity_prev": self.porosity_prev.copy(),
             "clock": self.clock.copy(),
-            "blocks": np.stack([self.state.gradient[0], self.state.gradient[1], self.state.solid])
-            .reshape(len(K.STATE_BLOCKS), -1)
-            .copy(),
+            "blocks": np.stack([self.work[k * n : (k + 1) * n] for k in K.STATE_BLOCKS]),
             "reference": self.reference.copy(),
             "held": self.held.copy(),
             "iparams": self.iparams.copy(),
@@ -349,8 +352,9 @@ class FluidField:
             old = np.asarray(state["work"])
             n = self.nx * self.ny
             state["clock"] = old[: K.N_CLOCK]
+            old_blocks = (K.B_GX, K.B_GY, K.B_SOLID)  # (no vapour then)
             state["blocks"] = np.stack(
-                [old[K.N_CLOCK + k * n : K.N_CLOCK + (k + 1) * n] for k in K.STATE_BLOCKS]
+                [old[K.N_CLOCK + k * n : K.N_CLOCK + (k + 1) * n] for k in old_blocks]
             )
         for name, arr in (
             ("pressure", self.pressure),
@@ -365,6 +369,8 @@ class FluidField:
             arr[...] = src
         blocks = np.asarray(state["blocks"])
         n = self.nx * self.ny
+        if blocks.ndim == 2 and blocks.shape[0] < len(K.STATE_BLOCKS):  # (before the vapour)
+            blocks = np.vstack([blocks, np.zeros((len(K.STATE_BLOCKS) - blocks.shape[0], n))])
         if blocks.shape != (len(K.STATE_BLOCKS), n):
             raise ValueError(f"FluidField.set_state: blocks shape {blocks.shape}")
         for row, k in enumerate(K.STATE_BLOCKS):

@@ -9,8 +9,9 @@
   clock, solve count, the walls' fluid forces at the last solve and their change per step).
 - ``work`` (float64, `work_size`): node blocks (each ``ny·nx``, row-major, node ``(i, j)`` at
   ``i·nx + j``), line blocks and the staggered velocity sums. Blocks ``B_GX``, ``B_GY`` (the
-  cached ∇P/(1−Φ)) and ``B_SOLID`` (the free grains' solid fraction of the last solve) are
-  state and checkpointed (`STATE_BLOCKS`); the rest is scratch of one solve.
+  cached ∇P/(1−Φ)), ``B_SOLID`` (the free grains' solid fraction of the last solve) and
+  ``B_VAPOUR`` (the cavitation floor's vapour) are state and checkpointed (`STATE_BLOCKS`);
+  the rest is scratch of one solve.
 """
 
 from __future__ import annotations
@@ -96,14 +97,17 @@ N_CLOCK = 8
 #: Node blocks: 0 gx, 1 gy (the cached ∇P/(1−Φ), state), 2 perm, 3 div / x-face
 #: transmissibilities, 4 ux_num / y-face transmissibilities, 5 ux_den / elimination factors,
 #: 6 uy_num / cyclic correction vector, 7 uy_den / forcing increments, 8 solid_free (state;
-#: the free-grain solid area while depositing). Blocks 2–7 are scratch of one solve.
-N_NODE_BLOCKS = 9
+#: the free-grain solid area while depositing), 9 vapour (state). Blocks 2–7 are scratch.
+N_NODE_BLOCKS = 10
 #: Line scratch, each max(nx, ny) long: 0 bottom wall area, 1 top wall area, 2 row storage
 #: factors, 3 row diagonals b_0 of the cyclic solve.
 N_LINE_BLOCKS = 9
 B_GX, B_GY, B_PERM, B_TX, B_TY, B_ELIM, B_CYC, B_DLOG, B_SOLID = 0, 1, 2, 3, 4, 5, 6, 7, 8
+#: block 9: vapour of the cavitation floor per node, as a volume fraction of the node's pore
+#: volume created while P was held at the floor (state; 0 without a floor)
+B_VAPOUR = 9
 #: the node blocks a checkpoint keeps
-STATE_BLOCKS = (B_GX, B_GY, B_SOLID)
+STATE_BLOCKS = (B_GX, B_GY, B_SOLID, B_VAPOUR)
 
 #: Porosity is clipped to [PHI_MIN, PHI_MAX] on the nodes (keeps k, 1/(1-Φ) and ln Φ finite).
 PHI_MIN = 1e-3

@@ -18,6 +18,7 @@ from .layout import (
     B_SOLID,
     B_TX,
     B_TY,
+    B_VAPOUR,
     BC_DRAINED,
     BC_PARTIAL,
     C_FORCE_BOTTOM,
@@ -61,6 +62,30 @@ from .transfer import wall_fluid_forces
 
 #: the cavitation floor of `PoreFluid` [Pa] (NaN: off), a kernel-visible field
 RP_CAVITATION = real_slot("cavitation_pressure")
+
+
+@njit(inline="always")
+def cavitate(P, phi, vapour, floor, beta):
+    """The cavitation floor after a solve: water cannot sustain a pressure below ``floor``
+    [Pa]; where the solve went below it, the missing volume is vapour (``vapour`` += βΦ
+    (floor − P), a fraction of the pore volume) and P = floor; where a node holds vapour and
+    the solve went above the floor, the compression first closes the vapour (P stays at the
+    floor while vapour is left), then compresses the water. The fluid's volume is conserved:
+    the floor never creates water (βΦ is the pore water's storage per unit pressure)."""
+    for k in range(P.shape[0]):
+        store = beta * phi[k]
+        p = P[k]
+        if p < floor:
+            vapour[k] += store * (floor - p)
+            P[k] = floor
+        elif vapour[k] > 0.0:
+            room = store * (p - floor)
+            if vapour[k] >= room:
+                vapour[k] -= room
+                P[k] = floor
+            else:
+                P[k] = p - vapour[k] / store
+                vapour[k] = 0.0
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -383,10 +408,8 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
             rparams[RP_COND_TOP],
         )  # fmt: skip
         floor = rparams[RP_CAVITATION]
-        if floor == floor:  # the cavitation floor (NaN: off): vapour fills what water cannot
-            for k in range(n):
-                if Pf[k] < floor:
-                    Pf[k] = floor
+        if floor == floor:  # the cavitation floor (NaN: off)
+            cavitate(Pf, phi.reshape(n), _flat_block(work, B_VAPOUR, nx, ny), floor, beta)
     gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf, solid,
                    nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom))  # fmt: skip
     fb = 0.0

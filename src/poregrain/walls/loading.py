@@ -79,6 +79,7 @@ class Loading:
         amplitude: ``cyclic``: displacement amplitude X0 [m], > 0.
         frequency: ``cyclic``: f [Hz], > 0.
         normal_amplitude: ``cyclic``: Δσ of σ_n(t) [Pa], |Δσ| < σ_n (0: σ_n constant).
+        stop_velocity: end the run when |V_wall,x| exceeds this [m/s] (0: never).
 
     >>> Loading("spring_slider", stiffness=-1.0, load_velocity=0.1)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
@@ -112,6 +113,15 @@ class Loading:
     frequency: float = parameter(0.0, unit="Hz", doc="cyclic: frequency f", minimum=0.0)
     normal_amplitude: float = parameter(
         0.0, unit="Pa", doc="cyclic: amplitude Δσ of σ_n(t) = σ_n + Δσ sin 2πft (0 = constant)"
+    )
+    stop_velocity: float = parameter(
+        0.0,
+        unit="m/s",
+        doc="end the run when the top wall's x speed exceeds this (a runaway under stress "
+        "control or a spring; the layer then flows inertially, the wall accelerating without "
+        "bound)",
+        minimum=0.0,
+        note="0 = never",
     )
 
     def __post_init__(self) -> None:
