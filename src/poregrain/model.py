@@ -87,6 +87,10 @@ class Model:
         drag: background drag rate [1/s] (packing preparation only).
         loading: how the top wall is driven along x (:class:`poregrain.walls.loading.Loading`);
             default: the constant V_sh of ``walls`` (the paper's runs).
+        contact_history: start from the contact springs of the preparation
+            (``grains.contacts``), so that a frictional packing starts at rest; default
+            False: springs start at zero (the behaviour of every run reported before
+            2026-12-16; a packing compacted with friction then settles at the start).
     """
 
     def __init__(
@@ -103,6 +107,7 @@ class Model:
         parallel: bool = False,
         drag: float = 0.0,
         loading: Loading | None = None,
+        contact_history: bool = False,
     ) -> None:
         self.state = grains
         self.box = replace(box)  # the model moves the top wall: never mutate the caller's box
@@ -144,6 +149,8 @@ class Model:
 
             self.fluid = CoupledFluid(fluid, self)
         self._pack()
+        if contact_history and grains.contacts is not None:
+            self.pairs.set_state(grains.contacts)  # carried into the first build
         self._rebuild()
         if self.fluid is not None:
             self.fluid.initialize(self)

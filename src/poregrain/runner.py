@@ -250,6 +250,7 @@ def build_model(
         buoyancy=grav["buoyancy"],
         parallel=config["run"]["parallel"],
         loading=build(CONSTRUCTORS["loading"], config["loading"]),
+        contact_history=lay["contact_history"],
     )
     if model.fluid is not None:
         # far beyond any physical pressure of the layer: a diagnosis, not a limit

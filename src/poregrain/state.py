@@ -25,6 +25,9 @@ class GrainState:
         radius: (N,) radius [m].
         density: solid density ρ_s [kg/m³] (grains are spheres moving in the plane).
         n_free, n_bottom, n_top: sizes of the three blocks.
+        contacts: the contact history of the preparation (``pair_i``, ``pair_j``,
+            ``pair_spring`` [m]) or None; a `Model` built with ``contact_history=True``
+            starts from it (see :func:`poregrain.grains.preparation.prepare_layer`).
     """
 
     position: np.ndarray
@@ -35,6 +38,7 @@ class GrainState:
     n_bottom: int
     n_top: int
     density: float = 2640.0
+    contacts: dict | None = field(default=None, repr=False, compare=False)
     volume: np.ndarray = field(init=False)
     mass: np.ndarray = field(init=False)
     inertia: np.ndarray = field(init=False)
@@ -91,6 +95,7 @@ class GrainState:
             self.n_bottom,
             self.n_top,
             self.density,
+            None if self.contacts is None else {k: np.copy(v) for k, v in self.contacts.items()},
         )
 
 

@@ -143,6 +143,7 @@ def _figures(results: dict, series: dict) -> None:
     groups = {
         "cyclic_water": (("cyclic_", "cycf_", "cycs_"), "pore water (β = 4.5e-10 1/Pa)"),
         "cyclic_gassy": (("cycg_",), "gassy pore water (β = 1e-7 1/Pa)"),
+        "cyclic_springs": (("cych_",), "pore water, the run starting from the springs"),
     }
     for figname, (prefixes, what) in groups.items():
         cyc = [n for n in results if n.startswith(prefixes)]

@@ -137,6 +137,15 @@ _LAYER = TableSchema(
             minimum=1,
         ),
         Field(
+            "contact_history",
+            bool,
+            False,
+            "start the run from the contact springs of the preparation, so that a packing "
+            "compacted with friction starts at rest (dense only; false: springs start at zero, "
+            "as in every run reported before 2026-12-16 — a friction-0.5 packing at 0.15 MPa "
+            "then compacts 68 µm in its first 1.2 ms)",
+        ),
+        Field(
             "packing_cache",
             str,
             "",

@@ -102,6 +102,12 @@ def _read_cache(path: Path, density: float) -> tuple[GrainState, Box, dict] | No
                 int(blocks[2]),
                 density,
             )
+            if "pair_i" in data.files:  # (cache files before 2026-12-16 lack the springs)
+                state.contacts = {
+                    "pair_i": data["pair_i"],
+                    "pair_j": data["pair_j"],
+                    "pair_spring": data["pair_spring"],
+                }
             b = data["box"]
             box = Box(float(b[0]), float(b[1]), float(b[2]), float(b[3]))
             report = json.loads(str(data["report"]))
@@ -117,9 +123,11 @@ def _write_cache(path: Path, state: GrainState, box: Box, report: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".npz.tmp", dir=path.parent)
     try:
+        contacts = state.contacts or {}
         with os.fdopen(fd, "wb") as handle:
             np.savez(
                 handle,
+                **{k: contacts[k] for k in ("pair_i", "pair_j", "pair_spring") if k in contacts},
                 position=state.position,
                 radius=state.radius,
                 blocks=np.array([state.n_free, state.n_bottom, state.n_top]),
@@ -182,6 +190,9 @@ def compact(
         last = phi
     state.velocity[:] = 0.0
     state.omega[:] = 0.0
+    # the springs that hold a frictional packing, for a run that starts from them
+    pairs = model.pairs.get_state()
+    state.contacts = {k: pairs[k] for k in ("pair_i", "pair_j", "pair_spring")}
     box.y_top = float(model.wall[1])
     return {
         "steps": steps,
@@ -287,6 +298,8 @@ def prepare_layer(
     # concurrent preparers of one layer: the first computes it, the others wait and read
     with _cache_lock(path) if use_cache else contextlib.nullcontext():
         cached = _read_cache(path, contact.density) if use_cache else None
+        if cached is not None and cached[0].contacts is None:
+            cached = None  # an older cache file without the springs: prepare it again
         if cached is not None:
             state, box, report = cached
         else:
