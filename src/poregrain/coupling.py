@@ -142,10 +142,7 @@ class CoupledFluid:
         for the driver."""
         self.use_time_step(model, dt)
         self.check_phase(model, dt)
-        f = self.field
-        return fl.FluidArrays(f.pressure, f.porosity, f.porosity_prev, f.clock, f.work,
-                              f.iparams, f.rparams, f.reference, f.held,
-                              model.box.thickness)  # fmt: skip
+        return self.field.arrays(model.box.thickness)
 
     def after_chunk(self, model) -> None:
         """After a chunk: the grid follows the walls."""

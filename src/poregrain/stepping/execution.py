@@ -14,7 +14,9 @@ import warnings
 import numba
 import numpy as np
 
+from poregrain.fluid.layout import IP_NX, IP_NY
 from poregrain.grains import engine
+from poregrain.grains.parameters import I_N_FREE
 
 from .arrays import TeamArrays
 from .regions import advance_regions
@@ -121,19 +123,19 @@ class Threads:
 
     def arrays(self, pairs, n_free: int, fl, fluid_on: bool) -> TeamArrays:
         if fluid_on:
-            return self._fluid_arrays(pairs, n_free, int(fl.fip[0]), int(fl.fip[1]))
+            return self._fluid_arrays(pairs, n_free, int(fl.fip[IP_NX]), int(fl.fip[IP_NY]))
         return TeamArrays(self.acc, self.bounds, self.gbounds, self.touch, self.bounds,
                           self.touch, self.sync, self.slots, self._no_deposits,
                           self.d2buf)  # fmt: skip
 
     def advance(self, n_steps, dt, g, p, rp, ip, wall, info, fl, fluid_on, pairs) -> int:
         if self.team_ready():
-            t = self.arrays(pairs, int(ip[1]), fl, fluid_on)
+            t = self.arrays(pairs, int(ip[I_N_FREE]), fl, fluid_on)
             k = advance_team(n_steps, dt, g, p, rp, ip, wall, info, fl, fluid_on, t)
             if info[0] == engine.TEAM_FAIL:
                 self.team_failed()
             return k
-        t = self.arrays(pairs, int(ip[1]), fl, False)
+        t = self.arrays(pairs, int(ip[I_N_FREE]), fl, False)
         return advance_regions(n_steps, dt, g, p, rp, ip, wall, info, fl, fluid_on, t)
 
     def team_failed(self) -> None:

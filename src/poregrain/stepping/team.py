@@ -24,7 +24,6 @@ from __future__ import annotations
 
 from numba import njit, prange
 
-from poregrain.fluid import layout as fl_layout
 from poregrain.fluid.layout import (
     B_GX,
     B_GY,
@@ -229,7 +228,7 @@ def sum_deposits(dep, work, nx, ny):
 
 def deposit_size(nx: int, ny: int) -> int:
     """Length of one block's deposit copy: solid (ny·nx), two wall lines (nx), velocities."""
-    return nx * ny + 2 * nx + int(fl_layout.velocity_size(nx, ny))
+    return nx * ny + 2 * nx + int(velocity_size(nx, ny))
 
 
 @njit(inline="always")
