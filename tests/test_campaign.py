@@ -285,3 +285,55 @@ def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None
     report = Path(result["report"]).read_text()
     assert "campaign_fig8.png" in report
     assert "D9/figures/analysis_window_scan.png" in report
+
+
+def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
+    """Judge what is finished without running, publish it, combine published parts."""
+    out, _ = finished
+    result = campaign.run_campaign(
+        "table1",
+        out,
+        duration=DURATION,
+        presets=[*PRESETS, "D3"],
+        overrides=TINY,
+        log=_quiet,
+        report_only=True,
+        publish=tmp_path / "part_a",
+    )
+    assert result["runs"]["D3"]["action"] == "not finished"
+    assert not (out / "D3" / "summary.json").exists()  # nothing ran
+    part_a = tmp_path / "part_a"
+    assert sorted(p.name for p in (part_a / "analyses").glob("*.json")) == ["D1.json", "U13.json"]
+    entry = json.loads((part_a / "analyses" / "U13.json").read_text())
+    assert entry["run"] == "U13" and "undrained" in entry["analysis"]
+    assert entry["summary"]["stop_reason"] == "stop_time"
+    report = (part_a / "report.md").read_text()
+    links = [line.split("](")[1].rstrip(")") for line in report.splitlines() if "![" in line]
+    assert links and all((part_a / link).exists() for link in links)
+
+    part_b = tmp_path / "runs_b"
+    campaign.run_campaign(
+        "table1", part_b, duration=0.001, presets=["D2"], overrides=TINY, log=_quiet,
+        publish=tmp_path / "part_b",
+    )  # fmt: skip
+    from poregrain.campaign.publish import combine_published
+
+    path = combine_published([part_a, tmp_path / "part_b"], tmp_path / "all")
+    claims = {c["key"]: c for c in json.loads((path.parent / "claims.json").read_text())["claims"]}
+    assert claims["fig18_slope"]["realisations"] == {"D1": 1, "D2": 1}
+    assert claims["eq34_undrained"]["source"] == "combined"
+    with pytest.raises(ConfigError, match="published in both"):
+        combine_published([part_a, part_a], tmp_path / "twice")
+
+    legacy = tmp_path / "legacy"  # published before analyses were: claim rows only
+    legacy.mkdir()
+    (legacy / "campaign.json").write_text((part_a / "campaign.json").read_text())
+    path = combine_published([legacy, tmp_path / "part_b"], tmp_path / "mixed")
+    claims = {c["key"]: c for c in json.loads((path.parent / "claims.json").read_text())["claims"]}
+    assert claims["eq34_undrained"]["source"].startswith("carried over from")
+    judged = json.loads((part_a / "campaign.json").read_text())["claims"]
+    assert claims["eq34_undrained"]["holds"] == next(
+        c["holds"] for c in judged if c["key"] == "eq34_undrained"
+    )
+    assert claims["fig18_slope"]["realisations"] == {"D2": 1}
+    assert "carried over" in path.read_text()

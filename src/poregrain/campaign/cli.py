@@ -5,6 +5,7 @@ compared with the paper's claims: the ``poregrain campaign`` command.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 
@@ -42,6 +43,14 @@ def _campaign_command(args: argparse.Namespace) -> int:
             workers = int(args.workers)
         except ValueError:
             raise ValueError(f"--workers must be a whole number, not {args.workers!r}") from None
+        if args.combine:
+            from poregrain.campaign.publish import combine_published
+
+            path = combine_published(args.combine, args.out, name=args.name)
+            for claim in json.loads((path.parent / "claims.json").read_text())["claims"]:
+                print(f"{claim['holds']:>13}  {claim['claim']}")
+            print(f"report: {path}")
+            return 0
         result = run_campaign(
             args.name,
             args.out,
@@ -52,6 +61,8 @@ def _campaign_command(args: argparse.Namespace) -> int:
             overrides=args.set or [],
             doc=args.doc,
             realisations=args.realisations,
+            report_only=args.report_only,
+            publish=args.publish,
         )
     except (PoregrainError, ValueError) as err:
         print(f"poregrain campaign: error: {str(err).splitlines()[0]}", file=sys.stderr)
@@ -86,5 +97,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--realisations",
         default="1",
         help="runs per preset with packing seeds s, s+1, ... into <preset>/r<i>/ (default 1)",
+    )
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="run nothing: judge the runs already finished in --out and write the report",
+    )
+    p.add_argument(
+        "--publish",
+        metavar="DIR",
+        help="also copy the small results (report, analyses, figures) into DIR to commit",
+    )
+    p.add_argument(
+        "--combine",
+        action="append",
+        metavar="DIR",
+        help="run nothing: judge the claims over these published folders (repeatable) "
+        "and write the report into --out",
     )
     p.set_defaults(func=_campaign_command)

@@ -87,6 +87,8 @@ def run_campaign(
     log: Callable[[str], None] | None = None,
     doc: str | os.PathLike | None = None,
     realisations: int = 1,
+    report_only: bool = False,
+    publish: str | os.PathLike | None = None,
 ) -> dict[str, Any]:
     """Run a campaign's presets into ``out/<preset>/`` and write ``out/report.md``.
 
@@ -108,6 +110,10 @@ def run_campaign(
         log: one-line progress messages (default stderr).
         doc: also write the report to this markdown file (e.g. ``docs/reproduction.md``).
         realisations: runs per preset (different packing seeds).
+        report_only: run nothing; judge the runs already finished (the others are listed
+            as ``"not finished"``) and write the report.
+        publish: also copy the small results into this folder for committing
+            (:func:`poregrain.campaign.publish.publish_campaign`).
 
     Returns:
         ``{"name", "out", "runs": {run: record}, "claims": [...], "report": path}``; a run
@@ -150,6 +156,11 @@ def run_campaign(
     for p in names:
         if plans[p] == SKIP:
             records[p] = _skipped(p, root / p, analyze)
+    if report_only:
+        for p in todo:
+            records[p] = {"preset": p, "directory": str(root / p), "action": "not finished",
+                          "error": None, "leg_wall_s": 0.0}  # fmt: skip
+        todo = []
     if todo:
         jobs = [(p, configs[p], str(root / p), plans[p], analyze) for p in todo]
         runner = run_dask if scheduler is not None else run_pool
@@ -167,6 +178,10 @@ def run_campaign(
     report = write_report(root, ordered, name=name, analyze=analyze, settings=settings, doc=doc)
     data = json.loads((root / "campaign.json").read_text())
     data["report"] = str(report)
+    if publish is not None:
+        from poregrain.campaign.publish import publish_campaign
+
+        data["published"] = str(publish_campaign(root, publish))
     return data
 
 

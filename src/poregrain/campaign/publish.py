@@ -1,0 +1,260 @@
+"""A campaign's small results for committing, and one report over several of them.
+
+An ensemble of Table 1 (14 presets × 3 realisations × 0.5 s) takes longer than one working
+session on a small machine, and the run folders (``output.h5``, checkpoints) are too large
+to keep. So a campaign is run in parts, and each part is *published*:
+:func:`publish_campaign` copies from a campaign folder what is small and enough to judge the
+claims again — ``report.md``, ``campaign.json``, every finished run's analysis with the
+summary fields the report uses (``analyses/<preset>_r<i>.json``) and the figures the report
+links, flattened into ``figures/`` — into a folder meant for the repository (e.g.
+``docs/ensemble/2026-12-17``).
+
+:func:`combine_published` then judges the claims once over all runs of several published
+folders (:func:`poregrain.analysis.claims.evaluate_claims`, the same rule as one campaign)
+and writes one ``report.md`` and ``claims.json``. A published folder written before
+analyses were published (it has ``campaign.json`` but no ``analyses/``) contributes its
+judged claim rows as they were: a claim none of whose runs has an analysis is carried over
+from the folder that judged it, and the report says so.
+
+CLI: ``poregrain campaign table1 --out RUNS --report-only --publish DEST`` (judge the
+finished runs, run nothing, publish) and ``poregrain campaign table1 --combine DIR
+--combine DIR --out DEST``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from poregrain.analysis.claims import evaluate_claims
+from poregrain.campaign.legs import now
+from poregrain.errors import ConfigError
+from poregrain.json_data import write_json
+
+__all__ = ["ANALYSES", "combine_published", "publish_campaign"]
+
+#: folder of a published campaign holding one JSON per run
+ANALYSES = "analyses"
+
+#: per-run figures a published folder keeps (the first realisation's analysis figures and
+#: every run's time series, as the report links them)
+RUN_FIGURES = (
+    "timeseries.png",
+    "analysis_window_scan.png",
+    "analysis_transfer.png",
+    "analysis_profiles.png",
+    "analysis_snapshots.png",
+)
+
+#: summary.json fields kept beside each published analysis
+SUMMARY_KEYS = (
+    "stop_reason",
+    "simulated_time",
+    "steps",
+    "wall_time_s",
+    "grain_steps_per_s",
+    "initial_porosity",
+    "seed",
+)
+
+
+def _run_file(run: str) -> str:
+    return run.replace("/", "_") + ".json"
+
+
+def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
+    """Copy the small results of the campaign folder ``out`` into ``dest``.
+
+    Writes ``dest/report.md`` (image links rewritten to the copies), ``dest/campaign.json``,
+    ``dest/analyses/<run>.json`` (``{"run", "analysis", "summary"}`` per finished, analysed
+    run) and ``dest/figures/``. Existing files of the same names are replaced.
+
+    Returns:
+        ``dest``.
+
+    Raises:
+        ConfigError: ``out`` holds no ``campaign.json`` (no report written yet).
+    """
+    root, dest = Path(out), Path(dest)
+    try:
+        data = json.loads((root / "campaign.json").read_text())
+    except (OSError, ValueError):
+        raise ConfigError(
+            f"{root} holds no readable campaign.json: run the campaign (or --report-only) first",
+            "out",
+            str(root),
+        ) from None
+    (dest / ANALYSES).mkdir(parents=True, exist_ok=True)
+    (dest / "figures").mkdir(parents=True, exist_ok=True)
+    links: dict[str, str] = {}
+    for run, record in data.get("runs", {}).items():
+        folder = Path(record.get("directory") or root / run)
+        try:
+            analysis = json.loads((folder / "analysis.json").read_text())
+        except (OSError, ValueError):
+            continue  # not finished or not analysed: nothing to judge
+        try:
+            summary = json.loads((folder / "summary.json").read_text())
+        except (OSError, ValueError):
+            summary = {}
+        analysis.pop("directory", None)
+        entry = {
+            "run": run,
+            "analysis": analysis,
+            "summary": {k: summary.get(k) for k in SUMMARY_KEYS if k in summary},
+        }
+        write_json(dest / ANALYSES / _run_file(run), entry)
+        for name in RUN_FIGURES:
+            src = folder / "figures" / name
+            if src.exists():
+                flat = f"{run.replace('/', '_')}_figures_{name}"
+                shutil.copy2(src, dest / "figures" / flat)
+                links[os.path.relpath(src.resolve(), root.resolve())] = f"figures/{flat}"
+    for figure in data.get("figures", []):
+        src = Path(figure)
+        if src.exists():
+            flat = f"figures_{src.name}"
+            shutil.copy2(src, dest / "figures" / flat)
+            links[os.path.relpath(src.resolve(), root.resolve())] = f"figures/{flat}"
+    report = (root / "report.md").read_text() if (root / "report.md").exists() else ""
+    for old, new in sorted(links.items(), key=lambda kv: -len(kv[0])):
+        report = report.replace(f"]({Path(old).as_posix()})", f"]({new})")
+    (dest / "report.md").write_text(report)
+    data["published"] = {"from": str(root), "written": now()}
+    write_json(dest / "campaign.json", data)
+    return dest
+
+
+def _published(source: Path) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """(campaign.json data, {run: analysis}, {run: summary}) of one published folder."""
+    try:
+        data = json.loads((source / "campaign.json").read_text())
+    except (OSError, ValueError):
+        raise ConfigError(
+            f"{source} is not a published campaign (no readable campaign.json)",
+            "combine",
+            str(source),
+        ) from None
+    analyses: dict[str, Any] = {}
+    summaries: dict[str, Any] = {}
+    for path in sorted((source / ANALYSES).glob("*.json")):
+        entry = json.loads(path.read_text())
+        analyses[entry["run"]] = entry["analysis"]
+        summaries[entry["run"]] = entry.get("summary", {})
+    return data, analyses, summaries
+
+
+def combine_published(
+    sources: Sequence[str | os.PathLike], dest: str | os.PathLike, name: str = "table1"
+) -> Path:
+    """Judge the claims over the runs of several published campaign folders; write
+    ``dest/report.md`` and ``dest/claims.json``.
+
+    A run published in two sources is refused (say which copy counts by leaving the other
+    out). A claim without any published analysis among its runs is carried over from the
+    source that judged it (the one with the most realisations), marked as such.
+
+    Returns:
+        The path of ``dest/report.md``.
+
+    Raises:
+        ConfigError: a source is not a published campaign, or two hold the same run.
+    """
+    dest = Path(dest)
+    if not sources:
+        raise ConfigError(
+            "nothing to combine: name published folders with --combine", "combine", ""
+        )
+    analyses: dict[str, Any] = {}
+    summaries: dict[str, Any] = {}
+    origin: dict[str, str] = {}
+    judged: list[tuple[Path, dict[str, Any]]] = []
+    rows: list[dict[str, Any]] = []
+    for source in map(Path, sources):
+        data, found, summary = _published(source)
+        judged.append((source, data))
+        for run, analysis in found.items():
+            if run in analyses:
+                raise ConfigError(
+                    f"{run} is published in both {origin[run]} and {source}; combine one of them",
+                    "combine",
+                    str(source),
+                )
+            analyses[run], summaries[run], origin[run] = analysis, summary[run], str(source)
+        for row in data.get("table", []):
+            rows.append({**row, "source": str(source)})
+    claims = evaluate_claims(analyses)
+    for claim in claims:
+        claim["source"] = "combined"
+        if claim["holds"] != "not evaluated":
+            continue
+        best = None
+        for source, data in judged:
+            for old in data.get("claims", []):
+                if old.get("key") == claim["key"] and old.get("holds") != "not evaluated":
+                    n = sum((old.get("realisations") or {}).values())
+                    if best is None or n > best[0]:
+                        best = (n, source, data, old)
+        if best is not None:
+            _, source, data, old = best
+            claim.update({k: old[k] for k in ("ours", "holds", "missing", "realisations")})
+            claim["source"] = f"carried over from {source} (written {data.get('written')})"
+    dest.mkdir(parents=True, exist_ok=True)
+    combined = {
+        "name": name,
+        "written": now(),
+        "sources": [str(s) for s in sources],
+        "runs": {r: {"source": origin[r], "summary": summaries[r]} for r in sorted(analyses)},
+        "table": rows,
+        "claims": claims,
+    }
+    write_json(dest / "claims.json", combined)
+    path = dest / "report.md"
+    path.write_text("\n".join(_combined_lines(combined, dest)) + "\n")
+    return path
+
+
+def _rel(path: str | os.PathLike, base: Path) -> str:
+    return Path(os.path.relpath(Path(path).resolve(), base.resolve())).as_posix()
+
+
+def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
+    from poregrain.campaign.report import _md
+
+    lines = [
+        f"# Campaign `{combined['name']}` combined from {len(combined['sources'])} published parts",
+        "",
+        f"Written {combined['written']} by `poregrain campaign {combined['name']} --combine` "
+        "from: "
+        + ", ".join(f"[`{s}`]({_rel(s, dest)}/report.md)" for s in combined["sources"])
+        + ". Each claim is judged by the same rule as in one campaign "
+        "(`poregrain.analysis.claims`) over every published run of its presets; with several "
+        "realisations the numbers are mean ± standard error.",
+        "",
+        "| claim | runs | paper | ours | holds | judged |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in combined["claims"]:
+        runs = ", ".join(c["runs"])
+        holds = f"**{c['holds']}**"
+        if c["missing"] and c["holds"] != "not evaluated":
+            runs += f" (missing: {', '.join(c['missing'])})"
+            holds += f" (on {len(c['runs']) - len(c['missing'])} of {len(c['runs'])} runs)"
+        lines.append(
+            f"| {c['claim']} | {runs} | {c['paper']} | {_md(c['ours'])} | {holds} | "
+            f"{_md(c['source'])} |"
+        )
+    lines += ["", "## Runs", "", "| run | source | stop | simulated [s] | wall [s] |",
+              "|---|---|---|---|---|"]  # fmt: skip
+    for row in combined["table"]:
+        wall = row.get("total_wall_s") or row.get("wall_time_s")
+        lines.append(
+            f"| {row.get('preset')} | {row['source']} | {row.get('stop_reason') or '—'} | "
+            f"{row.get('simulated_time') or '—'} | "
+            f"{'—' if wall is None else f'{float(wall):.0f}'} |"
+        )
+    return lines
