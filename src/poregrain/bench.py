@@ -40,15 +40,19 @@ from .walls.shear_walls import ShearWalls
 
 @njit(cache=True)
 def _time_forces(n, pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force):
+    no_audit = np.zeros(0)
     for _ in range(n):
-        engine.contact_forces(pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force)
+        engine.contact_forces(pos, vel, omega, pi, pj, spring, pconst, m, rp, ip, dt, force,
+                              no_audit)  # fmt: skip
 
 
 @njit(cache=True)
 def _time_integrate(n, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall,
                     dt):  # fmt: skip
+    no_audit = np.zeros(0)
     for _ in range(n):
-        engine.integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt)
+        engine.integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt,
+                         no_audit)  # fmt: skip
 
 
 @njit(cache=True)

@@ -91,6 +91,9 @@ class Model:
             (``grains.contacts``), so that a frictional packing starts at rest; default
             False: springs start at zero (the behaviour of every run reported before
             2026-12-16; a packing compacted with friction then settles at the start).
+        energy_audit: keep the energy audit's running sums (`energy`, named slots ``E_*``
+            of :mod:`poregrain.grains.parameters`) and add them to `diagnostics`; the audit
+            runs the serial driver (``parallel`` is then ignored).
     """
 
     def __init__(
@@ -108,6 +111,7 @@ class Model:
         drag: float = 0.0,
         loading: Loading | None = None,
         contact_history: bool = False,
+        energy_audit: bool = False,
     ) -> None:
         self.state = grains
         self.box = replace(box)  # the model moves the top wall: never mutate the caller's box
@@ -134,7 +138,10 @@ class Model:
         #: displacement since the last neighbour build (N, 2) [m]
         self.disp = np.zeros((n, 2))
         #: how chunks of steps run (poregrain.stepping.execution): one core or thread blocks
-        self.execution = Threads(n) if self.parallel else Serial()
+        self.energy_audit = bool(energy_audit)
+        #: the energy audit's running sums [J] (``gp.E_*``; empty when the audit is off)
+        self.energy = np.zeros(gp.N_ENERGY if self.energy_audit else 0)
+        self.execution = Threads(n) if self.parallel and not self.energy_audit else Serial()
         self._dry_fluid = dry_fluid()
         self.info = np.zeros(2, dtype=np.int64)
         #: the walls' state and last contact forces (named slots ``gp.W_*``; `walls_state`)
@@ -154,6 +161,9 @@ class Model:
         self._rebuild()
         if self.fluid is not None:
             self.fluid.initialize(self)
+        if self.energy_audit:
+            self.energy[gp.E_K0] = self.kinetic_energy()
+            self.energy[gp.E_U0] = self.elastic_energy()
 
     # ------------------------------------------------------------------ setup
     @property
@@ -254,7 +264,7 @@ class Model:
         done = 0
         s = self.state
         g = GrainArrays(s.position, s.velocity, s.omega, s.inv_mass, s.inv_inertia, s.radius,
-                        s.volume, self.force, self.ext, self.disp)  # fmt: skip
+                        s.volume, self.force, self.ext, self.disp, self.energy)  # fmt: skip
         fluid = self.fluid
         while done < n_steps:
             todo = n_steps - done
@@ -405,9 +415,7 @@ class Model:
             coord = float(np.count_nonzero(ends < nf)) / nf
         else:
             coord = 0.0
-        v = s.velocity[:nf]
-        ke = 0.5 * float((s.mass[:nf] * (v**2).sum(axis=1)).sum())
-        ke += 0.5 * float((s.inertia[:nf] * s.omega[:nf] ** 2).sum())
+        ke = self.kinetic_energy()
         out = {
             "porosity": layer_porosity(s, self.box),
             "wall_height": self.box.height,
@@ -424,9 +432,70 @@ class Model:
             out["load_point"] = float(w[gp.W_LOAD_POINT])
             out["drive_stress"] = float(w[gp.W_DRIVE] / area)
             out["normal_load"] = float(normal_load(self.rp, self.ip, float(w[gp.W_TIME])) / area)
+        if self.energy_audit:
+            out.update(self.energy_terms(ke))
         if self.fluid is not None:
             out.update(self.fluid.diagnostics())
         return out
+
+    def kinetic_energy(self) -> float:
+        """Kinetic energy of the free grains, translation and rotation [J]."""
+        s = self.state
+        nf = s.n_free
+        v = s.velocity[:nf]
+        ke = 0.5 * float((s.mass[:nf] * (v**2).sum(axis=1)).sum())
+        return ke + 0.5 * float((s.inertia[:nf] * s.omega[:nf] ** 2).sum())
+
+    def elastic_energy(self) -> float:
+        """Elastic energy in the contacts [J] (`poregrain.grains.engine.contact_energy`)."""
+        p = self.pairs
+        return float(
+            engine.contact_energy(
+                self.state.position, p.pair_i, p.pair_j, p.spring, p.pconst, p.m, self.rp
+            )  # fmt: skip
+        )
+
+    def energy_terms(self, kinetic: float | None = None) -> dict[str, float]:
+        """The energy audit since it started [J] (``energy_audit=True``; docs/physics.md).
+
+        ``work_contacts``, ``work_fluid``, ``work_gravity``, ``work_drag``: work of each
+        force on the free grains; ``work_walls``: what the walls put into the contacts;
+        ``dissipation_damping``/``dissipation_friction``: what the contacts dissipated;
+        ``energy_elastic``: stored in the contacts now; ``work_tangential_stiffness``: the
+        energy the incremental tangential spring gains when its stiffness changes with the
+        overlap (the law's own, not the scheme's). ``energy_closure`` = ΔK − (sum of the
+        works on the grains): zero to round-off (the integrator's bookkeeping).
+        ``energy_residual`` = ΔK + ΔU + dissipation − work of the walls, fluid, gravity,
+        drag and tangential stiffness: the energy the time stepping created (> 0) or lost
+        (< 0); the fluid counts as an outside force here (its stored and Darcy-dissipated
+        energy are not in the audit).
+        """
+        e = self.energy
+        if e.size == 0:
+            raise ValueError("the energy audit is off: build the Model with energy_audit=True")
+        ke = self.kinetic_energy() if kinetic is None else kinetic
+        u = self.elastic_energy()
+        d_k = ke - e[gp.E_K0]
+        d_u = u - e[gp.E_U0]
+        on_grains = e[gp.E_WORK_CONTACTS] + e[gp.E_WORK_FLUID] + e[gp.E_WORK_GRAVITY]
+        on_grains += e[gp.E_WORK_DRAG]
+        outside = e[gp.E_WORK_WALLS] + e[gp.E_WORK_FLUID] + e[gp.E_WORK_GRAVITY]
+        outside += e[gp.E_WORK_DRAG]
+        return {
+            "energy_elastic": u,
+            "work_contacts": float(e[gp.E_WORK_CONTACTS]),
+            "work_fluid": float(e[gp.E_WORK_FLUID]),
+            "work_gravity": float(e[gp.E_WORK_GRAVITY]),
+            "work_drag": float(e[gp.E_WORK_DRAG]),
+            "work_walls": float(e[gp.E_WORK_WALLS]),
+            "dissipation_damping": float(e[gp.E_DAMPING]),
+            "dissipation_friction": float(e[gp.E_FRICTION]),
+            "work_tangential_stiffness": float(e[gp.E_STIFFNESS]),
+            "energy_closure": float(d_k - on_grains),
+            "energy_residual": float(
+                d_k + d_u + e[gp.E_DAMPING] + e[gp.E_FRICTION] - outside - e[gp.E_STIFFNESS]
+            ),
+        }
 
     def contact_stress(self, pairs: np.ndarray, fn: np.ndarray) -> np.ndarray:
         """Contact-borne mean normal stress of each grain [Pa]: Σ_c R_i F_n / (2 A_i h)."""
@@ -477,6 +546,8 @@ class Model:
             ),
             "steps": self.steps,
         }
+        if self.energy_audit:
+            out["energy"] = self.energy.copy()
         out.update(self.pairs.get_state())
         if self.fluid is not None:
             out.update({f"fluid_{k}": v for k, v in self.fluid.get_state().items()})
@@ -496,6 +567,8 @@ class Model:
         self.ext[:] = state["ext"]
         self.box.y_top = float(state["box"][2])
         self.steps = int(state["steps"])
+        if self.energy_audit and "energy" in state:
+            self.energy[:] = state["energy"]
         self.pairs.set_state(state)
         self.force[:] = 0.0
         self._pair_constants()
@@ -522,6 +595,7 @@ class Model:
             "buoyancy": self.buoyancy,
             "skin": self.skin,
             "overlap_limit": self.overlap_limit,
+            "energy_audit": self.energy_audit,
         }
         if self.fluid is not None:
             out["fluid"] = self.fluid.describe()

@@ -251,6 +251,7 @@ def build_model(
         parallel=config["run"]["parallel"],
         loading=build(CONSTRUCTORS["loading"], config["loading"]),
         contact_history=lay["contact_history"],
+        energy_audit=config["run"]["energy_audit"],
     )
     if model.fluid is not None:
         # far beyond any physical pressure of the layer: a diagnosis, not a limit
@@ -440,6 +441,11 @@ def run_case(
             "provenance": provenance,
         }
     )
+    if model.energy_audit:  # the audit's sums at the end [J] and the residual's share
+        audit = model.energy_terms()
+        work = abs(audit["work_walls"]) + abs(audit["work_fluid"]) + abs(audit["work_gravity"])
+        audit["residual_over_work"] = audit["energy_residual"] / work if work > 0 else math.nan
+        summary["energy_audit"] = audit
     write_json(path, summary, indent=2)
     if figures:
         try:

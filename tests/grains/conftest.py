@@ -12,7 +12,15 @@ from poregrain.walls import ShearWalls
 
 
 def free_grains(
-    position, velocity, radius, length=1.0, y_top=1.0, n_bottom=0, contact=None, gravity=(0.0, 0.0)
+    position,
+    velocity,
+    radius,
+    length=1.0,
+    y_top=1.0,
+    n_bottom=0,
+    contact=None,
+    gravity=(0.0, 0.0),
+    **model_options,
 ):
     """A model of the given grains (the last ``n_bottom`` form a fixed bottom 'wall')."""
     position = np.asarray(position, dtype=float)
@@ -28,7 +36,7 @@ def free_grains(
     )
     box = Box(length, 0.0, y_top, thickness=float(4.0 / 3.0 * np.asarray(radius)[0]))
     walls = ShearWalls(normal_stress=0.0, shear_velocity=0.0, top="fixed")
-    return Model(state, box, contact or HertzMindlin(), walls, gravity=gravity)
+    return Model(state, box, contact or HertzMindlin(), walls, gravity=gravity, **model_options)
 
 
 @pytest.fixture

@@ -77,6 +77,14 @@ _RUN = TableSchema(
             "use all cores (one parallel region per chunk of steps; results depend on "
             "the thread count, not on timing)",
         ),
+        Field(
+            "energy_audit",
+            bool,
+            False,
+            "add the energy audit to the time series (work of the walls, the fluid and "
+            "gravity on the grains, contact dissipation, elastic energy, the residual; "
+            "docs/physics.md); runs on one core",
+        ),
         _nonneg(
             "wall_time_limit",
             0.0,

@@ -16,12 +16,22 @@ Integration is symplectic Euler (leapfrog with half-step velocities): ``v += a d
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
 from ..walls.loading import advance_loading, normal_load, shear_velocity
 from .hertz_mindlin import hertz_mindlin, pair_coefficients
 from .parameters import (
+    E_DAMPING,
+    E_FRICTION,
+    E_STIFFNESS,
+    E_WORK_CONTACTS,
+    E_WORK_DRAG,
+    E_WORK_FLUID,
+    E_WORK_GRAVITY,
+    E_WORK_WALLS,
     I_DAMPING,
     I_LOADING,
     I_N_BOTTOM,
@@ -79,10 +89,15 @@ def pair_constants(pair_i, pair_j, m, radius, inv_mass, kn_pre, ks_pre, gamma, m
 
 
 @njit(inline="always")
-def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, out):
+def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, out,
+                 energy):  # fmt: skip
     """The pair loop: forces and torques of pairs ``lo:hi`` (Eqs. 4–7, `hertz_mindlin`) added
     into ``out`` (N, 3); updates their springs Δs. Returns (pairs overlapping beyond the
-    limit, the last of them or -1).
+    limit, the last of them or -1). With a non-empty ``energy`` (the audit, serial only) it
+    adds what the contacts dissipate this step [J] — the normal damping, (F_n − F_elastic)
+    dξ/dt Δt, and the sliding, |F_t| times the slip the Coulomb cap removed from Δs — and
+    the energy ½ (k̃_s(ξ) − k̃_s(ξ − ξ̇Δt)) Δs² the held tangential spring gains as its
+    stiffness changes.
 
     The loop is written out here rather than behind a per-pair helper returning a flag:
     Numba generated ~3× slower code for that form (measured: 76 vs 26 ns per grain)."""
@@ -93,6 +108,7 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
     limit = rp[R_OVERLAP_LIMIT]
     flags = 0
     bad = -1
+    audit = energy.shape[0] > 0
     for p in range(lo, hi):
         i = pair_i[p]
         j = pair_j[p]
@@ -105,15 +121,35 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
         rs = pconst[p, 0]
         r2 = dx * dx + dy * dy
         if r2 >= rs * rs:
+            if audit and spring[p] != 0.0:  # the held spring's energy goes with the contact
+                inv_r = 1.0 / math.sqrt(r2)
+                rate = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy) * inv_r
+                before = rs - r2 * inv_r - rate * dt
+                if before > 0.0:
+                    k_before = pconst[p, 2] * math.sqrt(before)
+                    energy[E_STIFFNESS] -= 0.5 * k_before * spring[p] * spring[p]
             spring[p] = 0.0
             continue
         ri = pconst[p, 4]
         rj = pconst[p, 5]
-        fx, fy, ft, sp, overlap, _ = hertz_mindlin(
+        fx, fy, ft, sp, overlap, fn = hertz_mindlin(
             dx, dy, r2, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1],
             omega[i] * ri + omega[j] * rj, spring[p], rs, pconst[p, 1], pconst[p, 2],
             pconst[p, 3], mu, mode, dt,
         )  # fmt: skip
+        if audit:
+            inv_r = 1.0 / math.sqrt(r2)
+            dvx = vel[i, 0] - vel[j, 0]
+            dvy = vel[i, 1] - vel[j, 1]
+            rate = (dvx * dx + dvy * dy) * inv_r
+            f_el = pconst[p, 1] * math.sqrt(overlap) * overlap
+            energy[E_DAMPING] += (fn - f_el) * rate * dt
+            vt = (-dvx * dy + dvy * dx) * inv_r + omega[i] * ri + omega[j] * rj
+            energy[E_FRICTION] += abs(ft) * abs(spring[p] + vt * dt - sp)
+            before = overlap - rate * dt  # ξ at the last step (x moved by v dt since)
+            k_before = pconst[p, 2] * math.sqrt(before) if before > 0.0 else 0.0
+            k_now = pconst[p, 2] * math.sqrt(overlap)
+            energy[E_STIFFNESS] += 0.5 * (k_now - k_before) * spring[p] * spring[p]
         spring[p] = sp
         if not overlap <= limit * min(ri, rj):
             flags += 1
@@ -128,11 +164,13 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, force):
+def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, dt, force,
+                   energy):  # fmt: skip
     """Serial contact forces and torques of all ``m`` pairs, accumulated into ``force``
-    (N, 3), which the integrator leaves zeroed. Returns (status, pair)."""
+    (N, 3), which the integrator leaves zeroed; the audit's dissipation into ``energy`` when
+    it is not empty. Returns (status, pair)."""
     flags, bad = block_forces(0, m, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
-                              dt, force)  # fmt: skip
+                              dt, force, energy)  # fmt: skip
     if flags > 0:
         return OVERLAP, bad
     return OK, -1
@@ -145,9 +183,10 @@ def pair_forces_blocks(pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, 
     fixed order per block (deterministic for a given thread count). Returns (status, pair)."""
     nb = acc.shape[0]
     flags = 0
+    no_audit = np.zeros(0)  # the audit runs serial only
     for b in prange(nb):
         f, _ = block_forces(bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j, spring,
-                            pconst, rp, ip, dt, acc[b])  # fmt: skip
+                            pconst, rp, ip, dt, acc[b], no_audit)  # fmt: skip
         flags += f
     if flags > 0:
         return OVERLAP, -1
@@ -181,18 +220,39 @@ def wall_sums(force, n_free, n_bottom, n, wall):
 
 
 @njit(inline="always")
-def integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, dt, length):
+def integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, dt, length,
+                    energy):  # fmt: skip
     """Symplectic Euler for free grain g (Eqs. 8–9) with contact force and torque
-    ``force[g]`` and the fluid force ``ext[g]``; zeroes ``force[g]``; returns |disp|²."""
+    ``force[g]`` and the fluid force ``ext[g]``; zeroes ``force[g]``; returns |disp|².
+
+    With a non-empty ``energy`` (the audit) it adds each force's work on the grain [J] over
+    the mean of the velocities before and after the kick, v̄ = (v_n + v*)/2 with
+    v* = v_n + a Δt, and the drag's ½m(v_{n+1}² − v*²): their sum is the grain's change of
+    kinetic energy, exactly in exact arithmetic (½m(v*² − v_n²) = m a·v̄ Δt)."""
     im = inv_mass[g]
     ax = (force[g, 0] + ext[g, 0]) * im + rp[R_GX]
     ay = (force[g, 1] + ext[g, 1]) * im + rp[R_GY]
     drag = 1.0 - rp[R_DRAG] * dt
-    vx = (vel[g, 0] + ax * dt) * drag
-    vy = (vel[g, 1] + ay * dt) * drag
+    vx0 = vel[g, 0]
+    vy0 = vel[g, 1]
+    w0 = omega[g]
+    sx = vx0 + ax * dt
+    sy = vy0 + ay * dt
+    sw = w0 + force[g, 2] * inv_inertia[g] * dt
+    vx = sx * drag
+    vy = sy * drag
     vel[g, 0] = vx
     vel[g, 1] = vy
-    omega[g] = (omega[g] + force[g, 2] * inv_inertia[g] * dt) * drag
+    omega[g] = sw * drag
+    if energy.shape[0] > 0:
+        mx = 0.5 * (vx0 + sx) * dt
+        my = 0.5 * (vy0 + sy) * dt
+        energy[E_WORK_CONTACTS] += force[g, 0] * mx + force[g, 1] * my
+        energy[E_WORK_CONTACTS] += force[g, 2] * 0.5 * (w0 + sw) * dt
+        energy[E_WORK_FLUID] += ext[g, 0] * mx + ext[g, 1] * my
+        energy[E_WORK_GRAVITY] += (rp[R_GX] * mx + rp[R_GY] * my) / im
+        spin = (omega[g] * omega[g] - sw * sw) / inv_inertia[g]
+        energy[E_WORK_DRAG] += 0.5 * ((vx * vx + vy * vy - sx * sx - sy * sy) / im + spin)
     force[g, 0] = 0.0
     force[g, 1] = 0.0
     force[g, 2] = 0.0
@@ -298,8 +358,10 @@ def step_status(bad, d2max, d2w, pos, n_free, lo, hi, wall, rp):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt):
-    """Advance velocities and positions one step, zeroing the force buffer.
+def integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt,
+              energy):  # fmt: skip
+    """Advance velocities and positions one step, zeroing the force buffer; with a
+    non-empty ``energy`` the audit's works (`integrate_grain`, `wall_work`).
 
     Returns (status, grain): REBUILD when some grain moved more than skin/2 since the last
     neighbour build, NAN / ESCAPE with the grain when the state went bad."""
@@ -314,14 +376,55 @@ def integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, 
     bad = False
     for g in range(n_free):
         d2 = integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp,
-                             dt, length)  # fmt: skip
+                             dt, length, energy)  # fmt: skip
         if d2 > d2max:
             d2max = d2
         y = pos[g, 1]
         if not (y > lo and y < hi):
             bad = True
     d2w = move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length)
+    if energy.shape[0] > 0:
+        energy[E_WORK_WALLS] += wall_work(vel, wall, n_free, n_bottom, n) * dt
     return step_status(bad, d2max, d2w, pos, n_free, lo, hi, wall, rp)
+
+
+@njit(inline="always")
+def wall_work(vel, wall, n_free, n_bottom, n):
+    """The power the walls put into the layer's contacts [W]: −F·v of each wall, F the
+    contact force on it (`wall_sums`), v the velocity it moved with this step."""
+    power = 0.0
+    if n > n_free + n_bottom:
+        power -= wall[W_FX_TOP] * vel[n - 1, 0] + wall[W_FY_TOP] * vel[n - 1, 1]
+    if n_bottom > 0:
+        power -= wall[W_FX_BOTTOM] * vel[n_free, 0] + wall[W_FY_BOTTOM] * vel[n_free, 1]
+    return power
+
+
+@njit(cache=True)
+def contact_energy(pos, pair_i, pair_j, spring, pconst, m, rp):
+    """Elastic energy stored in the contacts [J]: Σ (2/5) K_n√R_ij ξ^{5/2} (the potential of
+    the Hertz force K_n√R_ij ξ^{3/2}) + ½ k̃_s Δs² (k̃_s = K_s√R_ij ξ^½, the tangential
+    spring)."""
+    length = rp[R_LENGTH]
+    total = 0.0
+    for p in range(m):
+        i = pair_i[p]
+        j = pair_j[p]
+        dx = pos[j, 0] - pos[i, 0]
+        if dx > 0.5 * length:
+            dx -= length
+        elif dx < -0.5 * length:
+            dx += length
+        dy = pos[j, 1] - pos[i, 1]
+        rs = pconst[p, 0]
+        r2 = dx * dx + dy * dy
+        if r2 >= rs * rs:
+            continue
+        overlap = rs - math.sqrt(r2)
+        sq = math.sqrt(overlap)
+        total += 0.4 * pconst[p, 1] * sq * overlap * overlap
+        total += 0.5 * pconst[p, 2] * sq * spring[p] * spring[p]
+    return total
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -336,6 +439,7 @@ def sum_integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, ext, d
     hi = wall[W_Y_TOP] + rp[R_Y_MARGIN]
     nb = acc.shape[0]
     nbad = 0
+    no_audit = np.zeros(0)  # the audit runs serial only
     for g in prange(n):
         fx = 0.0
         fy = 0.0
@@ -353,7 +457,7 @@ def sum_integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, ext, d
             continue
         force[g, 2] = tq
         d2buf[g] = integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
-                                   rp, dt, length)  # fmt: skip
+                                   rp, dt, length, no_audit)  # fmt: skip
         y = pos[g, 1]
         if not (y > lo and y < hi):
             nbad += 1

@@ -81,3 +81,21 @@ W_V_X = 11  # x velocity of the top wall [m/s]
 W_LOAD_POINT = 12  # x of the spring-slider's load point [m]
 W_DRIVE = 13  # the driving force along x of the spring or the imposed stress [N] (output)
 N_WALL = 14
+
+# energy: the audit's running sums [J] (Model(energy_audit=True); empty when off). Works on
+# the free grains (contacts' forces and torques, the fluid, the body force, the drag), the
+# walls' work into the layer's contacts and what the contacts dissipate; E_K0/E_U0 hold the
+# kinetic and elastic energy when the audit started; E_STIFFNESS is ½ Δk̃_s Δs² summed: the
+# incremental tangential spring of Eq. 7 is not conservative when its stiffness k̃_s ∝ ξ^½
+# changes under a held Δs (measured: a sticking oblique collision loses 1.9 % of its energy).
+E_WORK_CONTACTS = 0
+E_WORK_FLUID = 1
+E_WORK_GRAVITY = 2
+E_WORK_DRAG = 3
+E_WORK_WALLS = 4
+E_DAMPING = 5
+E_FRICTION = 6
+E_K0 = 7
+E_U0 = 8
+E_STIFFNESS = 9  # energy the tangential spring gains when k̃_s changes with ξ (Eq. 7's law)
+N_ENERGY = 10

@@ -9,7 +9,9 @@ functions. Shapes and units:
   ``volume`` (N,) [m³]; ``force`` (N, 3) contact F_x, F_y [N] and torque [N m] of the step
   (scratch, zero between steps); ``ext`` (N, 2) the fluid force on each grain [N] (state:
   computed at the end of a step, used by the next); ``disp`` (N, 2) the displacement since
-  the last neighbour build [m].
+  the last neighbour build [m]; ``energy`` the energy audit's running sums [J] (named slots
+  ``E_*`` of :mod:`poregrain.grains.parameters`; empty when the audit is off; only the serial
+  driver adds to it).
 - `PairArrays`: ``pair_i``, ``pair_j`` (int64), ``spring`` Δs [m], ``pconst`` (M, 6) per-pair
   constants, ``m`` the number of pairs in use.
 - `FluidArrays` (defined in :mod:`poregrain.fluid.layout`): P, Φ, the clock, the work array,
@@ -29,7 +31,7 @@ from poregrain.fluid.layout import FluidArrays
 GrainArrays = namedtuple(
     "GrainArrays",
     ["pos", "vel", "omega", "inv_mass", "inv_inertia", "radius", "volume", "force", "ext",
-     "disp"],
+     "disp", "energy"],
 )  # fmt: skip
 PairArrays = namedtuple("PairArrays", ["pair_i", "pair_j", "spring", "pconst", "m"])
 TeamArrays = namedtuple(

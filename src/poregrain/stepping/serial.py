@@ -52,11 +52,11 @@ def advance_serial(n_steps, dt, g, p, rp, ip, wall, info, fl, fluid_on):
     pos, vel, omega, force, ext = g.pos, g.vel, g.omega, g.force, g.ext
     for s in range(n_steps):
         st, bad = engine.contact_forces(pos, vel, omega, p.pair_i, p.pair_j, p.spring,
-                                        p.pconst, p.m, rp, ip, dt, force)  # fmt: skip
+                                        p.pconst, p.m, rp, ip, dt, force, g.energy)  # fmt: skip
         if st != engine.OK:
             return stop(info, st, bad, s)
         st, bad = engine.integrate(pos, vel, omega, g.inv_mass, g.inv_inertia, force, ext,
-                                   g.disp, rp, ip, wall, dt)  # fmt: skip
+                                   g.disp, rp, ip, wall, dt, g.energy)  # fmt: skip
         after_integration(g, rp, ip, wall, fl, fluid_on, dt)
         if st != engine.OK:
             return stop(info, st, bad, s + 1)

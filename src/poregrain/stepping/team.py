@@ -85,8 +85,10 @@ def team_pairs(b, bounds, touch, pos, vel, omega, p, rp, ip, dt, acc, n_free, sl
         out[g, 0] = 0.0
         out[g, 1] = 0.0
         out[g, 2] = 0.0
+    no_audit = out[0, :0]  # an empty float view: the energy audit runs serial only
     flags, _ = engine.block_forces(bounds[b], bounds[b + 1], pos, vel, omega, p.pair_i,
-                                   p.pair_j, p.spring, p.pconst, rp, ip, dt, out)  # fmt: skip
+                                   p.pair_j, p.spring, p.pconst, rp, ip, dt, out,
+                                   no_audit)  # fmt: skip
     slots[b, 0] = flags
 
 
@@ -123,7 +125,7 @@ def team_integrate(g0, g1, acc, touch, g, rp, dt, lo, hi):
         force[k, 1] = fy
         force[k, 2] = tq
         d2 = engine.integrate_grain(k, pos, g.vel, g.omega, g.inv_mass, g.inv_inertia, force,
-                                    g.ext, g.disp, rp, dt, length)  # fmt: skip
+                                    g.ext, g.disp, rp, dt, length, g.energy[:0])  # fmt: skip
         if d2 > d2max:
             d2max = d2
         y = pos[k, 1]
