@@ -1,0 +1,107 @@
+"""Energy audit per fluid sub-step scheme (issue 12): tabulate a sweep run with the audit.
+
+    .venv/bin/poregrain sweep studies/energy/d12_substeps.toml --out runs/energy/d12_substeps
+    .venv/bin/python studies/energy/table.py runs/energy/d12_substeps \\
+        [--json studies/energy/results/d12_substeps.json] [--markdown ...md]
+
+Per run (``summary.json`` → ``energy_audit``, sums over the whole run) the terms are
+divided by the walls' work: the residual (energy the time stepping created), the fluid's
+work on the grains, the contacts' dissipation (damping + sliding) and the closure (round-off
+check). Each scheme gets mean ± standard error over its packings and, paired by seed, the
+difference of the residual from k = 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+TERMS = (
+    ("residual", "residual / W_walls"),
+    ("fluid", "W_fluid / W_walls"),
+    ("dissipation", "(D_damping + D_friction) / W_walls"),
+    ("closure", "|closure| / W_walls"),
+)
+
+
+def _run(folder: Path) -> dict | None:
+    try:
+        s = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    a = s.get("energy_audit")
+    if not a or s.get("stop_reason") != "stop_time":
+        return None
+    w = a["work_walls"]
+    cfg = s["config"]
+    return {
+        "substeps": cfg["fluid"]["substeps"],
+        "seed": cfg["run"]["seed"],
+        "residual": a["energy_residual"] / w,
+        "fluid": a["work_fluid"] / w,
+        "dissipation": (a["dissipation_damping"] + a["dissipation_friction"]) / w,
+        "closure": abs(a["energy_closure"]) / w,
+        "work_walls_J": w,
+    }
+
+
+def _mse(values) -> tuple[float, float, int]:
+    v = np.asarray([x for x in values if math.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return math.nan, math.nan, 0
+    se = float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
+    return float(v.mean()), se, int(v.size)
+
+
+def table(folders: list[Path]) -> dict:
+    runs = [r for f in folders for d in sorted(f.iterdir()) if d.is_dir() and (r := _run(d))]
+    schemes = sorted({r["substeps"] for r in runs})
+    ref = {r["seed"]: r for r in runs if r["substeps"] == schemes[0]}
+    out = {"runs": runs, "cells": {}}
+    for k in schemes:
+        rows = [r for r in runs if r["substeps"] == k]
+        cell = {name: _mse(r[name] for r in rows) for name, _ in TERMS}
+        diffs = [r["residual"] - ref[r["seed"]]["residual"] for r in rows if r["seed"] in ref]
+        cell["residual_paired"] = _mse(diffs)
+        out["cells"][str(k)] = cell
+    return out
+
+
+def markdown(data: dict) -> str:
+    cells = data["cells"]
+    head = "| measure | " + " | ".join(f"substeps = {k}" for k in cells) + " |"
+    lines = [head, "|---|" + "---|" * len(cells)]
+    for name, label in (*TERMS, ("residual_paired", "residual − residual(k = 1), paired")):
+        parts = []
+        for cell in cells.values():
+            m, se, n = cell[name]
+            parts.append(f"{m:.3g} ± {se:.2g} ({n})" if n > 1 else f"{m:.3g} ({n})")
+        lines.append(f"| {label} | " + " | ".join(parts) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("folders", nargs="+", type=Path)
+    p.add_argument("--json", type=Path)
+    p.add_argument("--markdown", type=Path)
+    args = p.parse_args(argv)
+    data = table(args.folders)
+    text = markdown(data)
+    print(text)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(data, indent=1) + "\n")
+    if args.markdown:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
