@@ -149,7 +149,8 @@ def run_campaign(
     plans = {p: plan_run(root / p, configs[p]) for p in names}
     root.mkdir(parents=True, exist_ok=True)
     for p in names:
-        say(f"campaign {name}: {p}: {plans[p]}")
+        plan = "not finished" if report_only and plans[p] != SKIP else plans[p]
+        say(f"campaign {name}: {p}: {plan}")
 
     records: dict[str, dict[str, Any]] = {}
     todo = [p for p in names if plans[p] != SKIP]

@@ -35,7 +35,7 @@ from poregrain.campaign.legs import now
 from poregrain.errors import ConfigError
 from poregrain.json_data import write_json
 
-__all__ = ["ANALYSES", "combine_published", "publish_campaign"]
+__all__ = ["ANALYSES", "combine_published", "publish_campaign", "trim_analysis"]
 
 #: folder of a published campaign holding one JSON per run
 ANALYSES = "analyses"
@@ -66,6 +66,21 @@ def _run_file(run: str) -> str:
     return run.replace("/", "_") + ".json"
 
 
+def trim_analysis(analysis: Mapping[str, Any]) -> dict[str, Any]:
+    """``analysis.json`` without the profile arrays (Fig. 19's P(z) at every snapshot, ~95 %
+    of the file): each profile keeps its scalars (time, ζ, rate, fit amplitude, r², ratios),
+    which is all the claims and the campaign figures read."""
+    out = dict(analysis)
+    profiles = out.get("profiles")
+    if isinstance(profiles, list):
+        out["profiles"] = [
+            {k: v for k, v in p.items() if not isinstance(v, list)} if isinstance(p, dict) else p
+            for p in profiles
+        ]
+        out["trimmed"] = ["profiles: arrays (y, z, pressure, predictions) left out"]
+    return out
+
+
 def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
     """Copy the small results of the campaign folder ``out`` into ``dest``.
 
@@ -90,7 +105,7 @@ def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
         ) from None
     (dest / ANALYSES).mkdir(parents=True, exist_ok=True)
     (dest / "figures").mkdir(parents=True, exist_ok=True)
-    links: dict[str, str] = {}
+    candidates: dict[Path, str] = {}  # figure → its name in dest
     for run, record in data.get("runs", {}).items():
         folder = Path(record.get("directory") or root / run)
         try:
@@ -104,25 +119,22 @@ def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
         analysis.pop("directory", None)
         entry = {
             "run": run,
-            "analysis": analysis,
+            "analysis": trim_analysis(analysis),
             "summary": {k: summary.get(k) for k in SUMMARY_KEYS if k in summary},
         }
         write_json(dest / ANALYSES / _run_file(run), entry)
         for name in RUN_FIGURES:
             src = folder / "figures" / name
             if src.exists():
-                flat = f"{run.replace('/', '_')}_figures_{name}"
-                shutil.copy2(src, dest / "figures" / flat)
-                links[os.path.relpath(src.resolve(), root.resolve())] = f"figures/{flat}"
+                candidates[src] = f"figures/{run.replace('/', '_')}_figures_{name}"
     for figure in data.get("figures", []):
-        src = Path(figure)
-        if src.exists():
-            flat = f"figures_{src.name}"
-            shutil.copy2(src, dest / "figures" / flat)
-            links[os.path.relpath(src.resolve(), root.resolve())] = f"figures/{flat}"
+        candidates[Path(figure)] = f"figures/figures_{Path(figure).name}"
     report = (root / "report.md").read_text() if (root / "report.md").exists() else ""
-    for old, new in sorted(links.items(), key=lambda kv: -len(kv[0])):
-        report = report.replace(f"]({Path(old).as_posix()})", f"]({new})")
+    for src, new in sorted(candidates.items(), key=lambda kv: -len(str(kv[0]))):
+        old = f"]({Path(os.path.relpath(src.resolve(), root.resolve())).as_posix()})"
+        if src.exists() and old in report:  # only the figures the report shows
+            shutil.copy2(src, dest / new)
+            report = report.replace(old, f"]({new})")
     (dest / "report.md").write_text(report)
     data["published"] = {"from": str(root), "written": now()}
     write_json(dest / "campaign.json", data)
