@@ -336,4 +336,12 @@ def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
         c["holds"] for c in judged if c["key"] == "eq34_undrained"
     )
     assert claims["fig18_slope"]["realisations"] == {"D2": 1}
-    assert "carried over" in path.read_text()
+    text = path.read_text()
+    assert "carried over" in text
+    assert "partial: " in text  # one realisation per preset: no verdict yet
+    from poregrain.campaign.publish import verdict
+
+    full = {"holds": "yes", "runs": ["D1"], "missing": [], "realisations": {"D1": 3}}
+    assert verdict(full) == "**yes**"
+    assert verdict({**full, "realisations": {"D1": 2}}).startswith("partial: yes so far")
+    assert verdict({**full, "holds": "not evaluated"}) == "**not evaluated**"

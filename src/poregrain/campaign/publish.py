@@ -35,7 +35,7 @@ from poregrain.campaign.legs import now
 from poregrain.errors import ConfigError
 from poregrain.json_data import write_json
 
-__all__ = ["ANALYSES", "combine_published", "publish_campaign", "trim_analysis"]
+__all__ = ["ANALYSES", "combine_published", "publish_campaign", "trim_analysis", "verdict"]
 
 #: folder of a published campaign holding one JSON per run
 ANALYSES = "analyses"
@@ -230,6 +230,28 @@ def combine_published(
     return path
 
 
+#: realisations per preset a claim needs before its verdict counts
+MIN_REALISATIONS = 3
+
+
+def verdict(claim: Mapping[str, Any]) -> str:
+    """The claim's verdict as the combined report states it: **yes**/**no** only when every
+    preset of the claim has at least :data:`MIN_REALISATIONS` runs; otherwise what the runs
+    so far say, marked as partial."""
+    holds = str(claim["holds"])
+    if holds == "not evaluated":
+        return "**not evaluated**"
+    counts = claim.get("realisations") or {}
+    n_all = len(claim["runs"])
+    done = [r for r in claim["runs"] if counts.get(r, 0) >= MIN_REALISATIONS]
+    if not claim.get("missing") and len(done) == n_all:
+        return f"**{holds}**"
+    return (
+        f"partial: {holds} so far ({len(counts)} of {n_all} presets run, "
+        f"{len(done)} with ≥ {MIN_REALISATIONS} realisations)"
+    )
+
+
 def _rel(path: str | os.PathLike, base: Path) -> str:
     return Path(os.path.relpath(Path(path).resolve(), base.resolve())).as_posix()
 
@@ -245,17 +267,18 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
         + ", ".join(f"[`{s}`]({_rel(s, dest)}/report.md)" for s in combined["sources"])
         + ". Each claim is judged by the same rule as in one campaign "
         "(`poregrain.analysis.claims`) over every published run of its presets; with several "
-        "realisations the numbers are mean ± standard error.",
+        "realisations the numbers are mean ± standard error. A verdict counts only when "
+        f"every preset of the claim has at least {MIN_REALISATIONS} realisations; until then "
+        "it is marked partial.",
         "",
         "| claim | runs | paper | ours | holds | judged |",
         "|---|---|---|---|---|---|",
     ]
     for c in combined["claims"]:
         runs = ", ".join(c["runs"])
-        holds = f"**{c['holds']}**"
+        holds = verdict(c)
         if c["missing"] and c["holds"] != "not evaluated":
             runs += f" (missing: {', '.join(c['missing'])})"
-            holds += f" (on {len(c['runs']) - len(c['missing'])} of {len(c['runs'])} runs)"
         lines.append(
             f"| {c['claim']} | {runs} | {c['paper']} | {_md(c['ours'])} | {holds} | "
             f"{_md(c['source'])} |"
