@@ -41,9 +41,9 @@ format: $(STAMP)
 	$(BIN)/ruff format src tests
 	$(BIN)/ruff check --fix src tests
 
-clean-cache:
+clean-cache:  # compiled kernels (they are keyed by the source: poregrain/kernel_cache.py)
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
-	rm -rf .cache/numba
+	rm -rf .cache/numba $${XDG_CACHE_HOME:-$$HOME/.cache}/poregrain/numba
 
 clean: clean-cache
 	rm -rf $(VENV) runs build *.egg-info site

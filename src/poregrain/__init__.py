@@ -15,6 +15,12 @@ Example (a small dry shear; the names are the ones the CLI builds)::
     sim.run()
 """
 
+# The kernels' Numba cache is keyed by the package's source (poregrain.kernel_cache): set
+# before the first kernel module is imported.
+from .kernel_cache import use_kernel_cache
+
+use_kernel_cache()
+
 # OMP_WAIT_POLICY is not set here: importing poregrain leaves the environment alone. The
 # runner (poregrain run, the campaign, poregrain bench) sets OMP_WAIT_POLICY=ACTIVE for
 # run.parallel runs before the first Model starts Numba's threads; see docs/user_guide.md
