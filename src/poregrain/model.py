@@ -567,11 +567,16 @@ class Model:
         self.ext[:] = state["ext"]
         self.box.y_top = float(state["box"][2])
         self.steps = int(state["steps"])
-        if self.energy_audit and "energy" in state:
-            self.energy[:] = state["energy"]
         self.pairs.set_state(state)
         self.force[:] = 0.0
         self._pair_constants()
+        if self.energy_audit:  # the audit goes on, or starts here for a state without one
+            if "energy" in state:
+                self.energy[:] = state["energy"]
+            else:
+                self.energy[:] = 0.0
+                self.energy[gp.E_K0] = self.kinetic_energy()
+                self.energy[gp.E_U0] = self.elastic_energy()
         if self.fluid is not None:
             self.fluid.set_state(
                 {k[len("fluid_") :]: v for k, v in state.items() if k.startswith("fluid_")}

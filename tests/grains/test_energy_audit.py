@@ -127,6 +127,12 @@ def test_audit_leaves_the_trajectory_alone_and_restarts(layer):
     again.set_state(saved)
     again.advance(200, dt)
     assert np.array_equal(again.energy, audited.energy)
+    late = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
+                    energy_audit=True)  # fmt: skip
+    late.set_state(plain.get_state())  # a state without an audit: it starts there
+    assert late.energy[gp.E_K0] == late.kinetic_energy()
+    late.advance(100, dt)
+    assert abs(late.energy_terms()["energy_closure"]) < 1e-12 * late.energy_terms()["work_walls"]
     with pytest.raises(ValueError, match="energy audit is off"):
         plain.energy_terms()
     assert "energy_residual" in audited.diagnostics()
