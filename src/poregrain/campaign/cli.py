@@ -44,11 +44,11 @@ def _campaign_command(args: argparse.Namespace) -> int:
         except ValueError:
             raise ValueError(f"--workers must be a whole number, not {args.workers!r}") from None
         if args.combine:
-            from poregrain.campaign.publish import combine_published
+            from poregrain.campaign.publish import combine_published, verdict
 
             path = combine_published(args.combine, args.out, name=args.name)
             for claim in json.loads((path.parent / "claims.json").read_text())["claims"]:
-                print(f"{claim['holds']:>13}  {claim['claim']}")
+                print(f"{verdict(claim).replace('**', '')}:  {claim['claim']}")
             print(f"report: {path}")
             return 0
         result = run_campaign(
