@@ -95,14 +95,9 @@ def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
         ConfigError: ``out`` holds no ``campaign.json`` (no report written yet).
     """
     root, dest = Path(out), Path(dest)
-    try:
-        data = json.loads((root / "campaign.json").read_text())
-    except (OSError, ValueError):
-        raise ConfigError(
-            f"{root} holds no readable campaign.json: run the campaign (or --report-only) first",
-            "out",
-            str(root),
-        ) from None
+    data = _campaign_json(
+        root, "out", "holds no readable campaign.json: run the campaign (or --report-only) first"
+    )
     (dest / ANALYSES).mkdir(parents=True, exist_ok=True)
     (dest / "figures").mkdir(parents=True, exist_ok=True)
     candidates: dict[Path, str] = {}  # figure → its name in dest
@@ -141,16 +136,17 @@ def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
     return dest
 
 
+def _campaign_json(folder: Path, field: str, problem: str) -> dict[str, Any]:
+    """``folder/campaign.json``, or a ConfigError naming ``field`` and the ``problem``."""
+    try:
+        return json.loads((folder / "campaign.json").read_text())
+    except (OSError, ValueError):
+        raise ConfigError(f"{folder} {problem}", field, str(folder)) from None
+
+
 def _published(source: Path) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """(campaign.json data, {run: analysis}, {run: summary}) of one published folder."""
-    try:
-        data = json.loads((source / "campaign.json").read_text())
-    except (OSError, ValueError):
-        raise ConfigError(
-            f"{source} is not a published campaign (no readable campaign.json)",
-            "combine",
-            str(source),
-        ) from None
+    data = _campaign_json(source, "combine", "is not a published campaign (no campaign.json)")
     analyses: dict[str, Any] = {}
     summaries: dict[str, Any] = {}
     for path in sorted((source / ANALYSES).glob("*.json")):

@@ -400,6 +400,17 @@ def wall_work(vel, wall, n_free, n_bottom, n):
     return power
 
 
+@njit(inline="always")
+def pair_vector(pos, i, j, length):
+    """x_j − x_i [m] of a pair, the nearest periodic image along x."""
+    dx = pos[j, 0] - pos[i, 0]
+    if dx > 0.5 * length:
+        dx -= length
+    elif dx < -0.5 * length:
+        dx += length
+    return dx, pos[j, 1] - pos[i, 1]
+
+
 @njit(cache=True)
 def contact_energy(pos, pair_i, pair_j, spring, pconst, m, rp):
     """Elastic energy stored in the contacts [J]: Σ (2/5) K_n√R_ij ξ^{5/2} (the potential of
@@ -408,14 +419,7 @@ def contact_energy(pos, pair_i, pair_j, spring, pconst, m, rp):
     length = rp[R_LENGTH]
     total = 0.0
     for p in range(m):
-        i = pair_i[p]
-        j = pair_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        if dx > 0.5 * length:
-            dx -= length
-        elif dx < -0.5 * length:
-            dx += length
-        dy = pos[j, 1] - pos[i, 1]
+        dx, dy = pair_vector(pos, pair_i[p], pair_j[p], length)
         rs = pconst[p, 0]
         r2 = dx * dx + dy * dy
         if r2 >= rs * rs:
@@ -481,12 +485,7 @@ def pair_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip):
     for p in range(m):
         i = pair_i[p]
         j = pair_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        if dx > 0.5 * length:
-            dx -= length
-        elif dx < -0.5 * length:
-            dx += length
-        dy = pos[j, 1] - pos[i, 1]
+        dx, dy = pair_vector(pos, i, j, length)
         rs = pconst[p, 0]
         r2 = dx * dx + dy * dy
         if r2 >= rs * rs:
