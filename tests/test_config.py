@@ -626,6 +626,9 @@ def _valid_config(draw: st.DrawFn) -> dict[str, Any]:
     kind = loading.get("kind", "velocity")
     if kind != "velocity":  # the kind's own requirements (walls/loading.py)
         loading.update(_LOADING_VALID[kind])
+    if kind == "stress":  # the imposed stress within what the layer carries (2 σ_n)
+        walls = data.setdefault("walls", {})
+        walls["normal_stress"] = max(walls.get("normal_stress", 2.4e6), loading["stress"])
     return data
 
 
