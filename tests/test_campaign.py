@@ -322,6 +322,8 @@ def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
     claims = {c["key"]: c for c in json.loads((path.parent / "claims.json").read_text())["claims"]}
     assert claims["fig18_slope"]["realisations"] == {"D1": 1, "D2": 1}
     assert claims["eq34_undrained"]["source"] == "combined"
+    assert (tmp_path / "all" / "figures" / "campaign_slope.png").exists()  # D1 and D2
+    assert "](figures/campaign_slope.png)" in path.read_text()
     with pytest.raises(ConfigError, match="published in both"):
         combine_published([part_a, part_a], tmp_path / "twice")
 

@@ -196,6 +196,12 @@ def combine_published(
         for row in data.get("table", []):
             rows.append({**row, "source": str(source)})
     claims = evaluate_claims(analyses)
+    from poregrain.plot.campaign import campaign_figures  # (matplotlib only when combining)
+
+    dest.mkdir(parents=True, exist_ok=True)
+    drained = {r: a for r, a in analyses.items() if (a.get("parameters") or {}).get("drained")}
+    figures = campaign_figures(dest, {}, drained)  # Fig. 18 over every published drained run
+    # (the undrained figure needs the time series, which a published part does not keep)
     for claim in claims:
         claim["source"] = "combined"
         if claim["holds"] != "not evaluated":
@@ -211,7 +217,6 @@ def combine_published(
             _, source, data, old = best
             claim.update({k: old[k] for k in ("ours", "holds", "missing", "realisations")})
             claim["source"] = f"carried over from {source} (written {data.get('written')})"
-    dest.mkdir(parents=True, exist_ok=True)
     combined = {
         "name": name,
         "written": now(),
@@ -219,6 +224,7 @@ def combine_published(
         "runs": {r: {"source": origin[r], "summary": summaries[r]} for r in sorted(analyses)},
         "table": rows,
         "claims": claims,
+        "figures": [f"figures/{f.name}" for f in figures],
     }
     write_json(dest / "claims.json", combined)
     path = dest / "report.md"
@@ -279,6 +285,8 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
             f"| {c['claim']} | {runs} | {c['paper']} | {_md(c['ours'])} | {holds} | "
             f"{_md(c['source'])} |"
         )
+    for figure in combined.get("figures", []):
+        lines += ["", f"![{Path(figure).stem}]({figure})"]
     lines += ["", "## Runs", "", "| run | source | stop | simulated [s] | wall [s] |",
               "|---|---|---|---|---|"]  # fmt: skip
     for row in combined["table"]:
