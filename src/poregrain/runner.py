@@ -290,6 +290,9 @@ def build_model(
             f"pore fluid: {model.fluid.field.ny}x{model.fluid.field.nx} grid, solved every "
             f"{k} grain step{'s' if k > 1 else ''} ({how})"
         )
+    if model.energy_audit:
+        note = "; run.parallel is ignored: the audit runs on one core" if model.parallel else ""
+        say(f"energy audit on (time-series columns work_*, dissipation_*, energy_*){note}")
     return model, info
 
 
