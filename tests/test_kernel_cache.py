@@ -20,7 +20,15 @@ def test_an_edit_anywhere_changes_the_key(tmp_path: Path) -> None:
     assert source_key(copy) == source_key(package)
     phase = copy / "grains" / "engine.py"  # inlined into the drivers of poregrain.stepping
     phase.write_text(phase.read_text() + "\n# an edit\n")
-    assert source_key(copy) != source_key(package)
+    edited = source_key(copy)
+    assert edited != source_key(package)
+    slots = copy / "grains" / "parameters.py"  # constants Numba freezes into the kernels
+    slots.write_text(slots.read_text() + "\n# an edit\n")
+    both = source_key(copy)
+    assert both != edited
+    cli = copy / "cli.py"  # no compiled code: the kernels stay
+    cli.write_text(cli.read_text() + "\n# an edit\n")
+    assert source_key(copy) == both
 
 
 def test_the_kernels_cache_in_the_keyed_folder(monkeypatch, tmp_path: Path) -> None:

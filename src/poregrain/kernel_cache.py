@@ -5,8 +5,10 @@ alone. poregrain's drivers inline the phase functions of other files (`poregrain
 inlines `poregrain.grains.engine`, `poregrain.fluid.step`, …), so an edit of one of those
 files left the drivers' cached machine code in use: a stale kernel ran the old pressure
 solve once (2026-12-16), and an edit of the pair loop was ignored until the cache was
-cleared (2026-12-17). So the kernels are cached in a folder named by a hash of every
-``.py`` file of the package: any edit, or another version, compiles into a fresh folder.
+cleared (2026-12-17). So the kernels are cached in a folder named by a hash of the kernel
+sources (every module of the grain, fluid, stepping and walls folders, and any other module
+that mentions ``njit``): an edit of any of them, or another version, compiles into a fresh
+folder; an edit elsewhere (the CLI, the analysis) keeps the compiled kernels.
 
 The folder is ``$NUMBA_CACHE_DIR/poregrain-<hash>`` when ``NUMBA_CACHE_DIR`` is set, else
 ``$XDG_CACHE_HOME/poregrain/numba/<hash>`` (``~/.cache/poregrain/numba/<hash>``). Numba has
@@ -20,15 +22,31 @@ import hashlib
 import os
 from pathlib import Path
 
-__all__ = ["kernel_cache_dir", "source_key", "use_kernel_cache"]
+__all__ = ["KERNEL_FOLDERS", "kernel_cache_dir", "kernel_sources", "source_key", "use_kernel_cache"]
 
 _PACKAGE = Path(__file__).resolve().parent
 
 
-def source_key(root: Path = _PACKAGE) -> str:
-    """A 16-hex-digit hash of the names and contents of every ``.py`` file under ``root``."""
-    digest = hashlib.sha1()
+#: folders whose every module may reach compiled code (kernels, and the named slots Numba
+#: freezes into them, e.g. ``grains/parameters.py``)
+KERNEL_FOLDERS = ("grains", "fluid", "stepping", "walls")
+
+
+def kernel_sources(root: Path = _PACKAGE) -> list[Path]:
+    """The files whose edit must recompile: every module of :data:`KERNEL_FOLDERS` and any
+    other module that mentions ``njit``."""
+    out = []
     for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root)
+        if rel.parts[0] in KERNEL_FOLDERS or b"njit" in path.read_bytes():
+            out.append(path)
+    return out
+
+
+def source_key(root: Path = _PACKAGE) -> str:
+    """A 16-hex-digit hash of the names and contents of :func:`kernel_sources`."""
+    digest = hashlib.sha1()
+    for path in kernel_sources(root):
         digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
