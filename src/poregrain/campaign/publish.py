@@ -126,7 +126,7 @@ def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
         candidates[Path(figure)] = f"figures/figures_{Path(figure).name}"
     report = (root / "report.md").read_text() if (root / "report.md").exists() else ""
     for src, new in sorted(candidates.items(), key=lambda kv: -len(str(kv[0]))):
-        old = f"]({Path(os.path.relpath(src.resolve(), root.resolve())).as_posix()})"
+        old = f"]({_rel(src, root)})"
         if src.exists() and old in report:  # only the figures the report shows
             shutil.copy2(src, dest / new)
             report = report.replace(old, f"]({new})")

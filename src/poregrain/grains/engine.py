@@ -89,6 +89,18 @@ def pair_constants(pair_i, pair_j, m, radius, inv_mass, kn_pre, ks_pre, gamma, m
 
 
 @njit(inline="always")
+def spring_stiffness_gain(ks, overlap, rate, dt, s):
+    """½ (k̃_s(ξ) − k̃_s(ξ − ξ̇Δt)) Δs² [J]: what a held tangential spring Δs gains as its
+    stiffness k̃_s = ``ks`` ξ^½ follows the overlap ξ over one step (ξ − ξ̇Δt: the last step's,
+    the positions having moved by v Δt since); k̃_s = 0 where ξ ≤ 0, so a contact that
+    opens gives its spring's energy up."""
+    before = overlap - rate * dt
+    k_before = ks * math.sqrt(before) if before > 0.0 else 0.0
+    k_now = ks * math.sqrt(overlap) if overlap > 0.0 else 0.0
+    return 0.5 * (k_now - k_before) * s * s
+
+
+@njit(inline="always")
 def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, out,
                  energy):  # fmt: skip
     """The pair loop: forces and torques of pairs ``lo:hi`` (Eqs. 4–7, `hertz_mindlin`) added
@@ -124,10 +136,8 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
             if audit and spring[p] != 0.0:  # the held spring's energy goes with the contact
                 inv_r = 1.0 / math.sqrt(r2)
                 rate = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy) * inv_r
-                before = rs - r2 * inv_r - rate * dt
-                if before > 0.0:
-                    k_before = pconst[p, 2] * math.sqrt(before)
-                    energy[E_STIFFNESS] -= 0.5 * k_before * spring[p] * spring[p]
+                energy[E_STIFFNESS] += spring_stiffness_gain(pconst[p, 2], rs - r2 * inv_r,
+                                                             rate, dt, spring[p])  # fmt: skip
             spring[p] = 0.0
             continue
         ri = pconst[p, 4]
@@ -146,10 +156,8 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
             energy[E_DAMPING] += (fn - f_el) * rate * dt
             vt = (-dvx * dy + dvy * dx) * inv_r + omega[i] * ri + omega[j] * rj
             energy[E_FRICTION] += abs(ft) * abs(spring[p] + vt * dt - sp)
-            before = overlap - rate * dt  # ξ at the last step (x moved by v dt since)
-            k_before = pconst[p, 2] * math.sqrt(before) if before > 0.0 else 0.0
-            k_now = pconst[p, 2] * math.sqrt(overlap)
-            energy[E_STIFFNESS] += 0.5 * (k_now - k_before) * spring[p] * spring[p]
+            energy[E_STIFFNESS] += spring_stiffness_gain(pconst[p, 2], overlap, rate, dt,
+                                                         spring[p])  # fmt: skip
         spring[p] = sp
         if not overlap <= limit * min(ri, rj):
             flags += 1
@@ -183,7 +191,7 @@ def pair_forces_blocks(pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, 
     fixed order per block (deterministic for a given thread count). Returns (status, pair)."""
     nb = acc.shape[0]
     flags = 0
-    no_audit = np.zeros(0)  # the audit runs serial only
+    no_audit = acc[0, 0, :0]  # an empty float view: the audit runs serial only
     for b in prange(nb):
         f, _ = block_forces(bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j, spring,
                             pconst, rp, ip, dt, acc[b], no_audit)  # fmt: skip
@@ -443,7 +451,7 @@ def sum_integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, ext, d
     hi = wall[W_Y_TOP] + rp[R_Y_MARGIN]
     nb = acc.shape[0]
     nbad = 0
-    no_audit = np.zeros(0)  # the audit runs serial only
+    no_audit = d2buf[:0]  # an empty float view: the audit runs serial only
     for g in prange(n):
         fx = 0.0
         fy = 0.0
