@@ -37,7 +37,8 @@ def test_small_loose_undrained_layer_compacts_and_liquefies(tmp_path: Path) -> N
         ["layer.columns=12", "layer.rows=12", "run.duration=0.005", "run.snapshot_interval=1"],
     )
     prep = summary["preparation"]
-    assert prep["rattler_contacts"] == 3 and prep["removed_rattlers"] > 0
+    assert prep["loose_rule"] == "least_loaded" and prep["removed_rattlers"] > 0
+    assert summary["initial_porosity"] == pytest.approx(prep["loose_porosity"], abs=0.003)
     assert summary["initial_porosity"] == pytest.approx(float(ts["porosity"][0]), abs=1e-12)
     assert summary["initial_porosity"] > prep["dense_porosity"]
     phi, p, mu = (np.asarray(ts[k]) for k in ("porosity", "pressure_mean", "friction"))

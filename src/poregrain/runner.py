@@ -235,6 +235,8 @@ def build_model(
         preparation=lay["preparation"],
         friction=lay["preparation_friction"],
         rattler_contacts=lay["rattler_contacts"],
+        loose_rule=lay["loose_rule"],
+        loose_porosity=lay["loose_porosity"],
         cache=lay["packing_cache"] or None,
     )
     report["seconds"] = time.perf_counter() - t0

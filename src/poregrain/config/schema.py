@@ -135,13 +135,33 @@ _LAYER = TableSchema(
             "24x70 layer at 2.4 MPa; the paper reports 0.1719)",
         ),
         Field(
+            "loose_rule",
+            str,
+            "least_loaded",
+            "how the loose preparation removes free grains from the compacted layer: the "
+            "least-loaded first (grains without contacts, then the weakest) until "
+            "loose_porosity, or by contact count (rattler_contacts, repeatedly; the rule of "
+            "the runs reported before 2026-12-17, whose porosity depends on the packing: "
+            "0.24-0.30 for the 24x70 layer at 2.4 MPa)",
+            choices=("least_loaded", "contacts"),
+        ),
+        _f(
+            "loose_porosity",
+            0.2385,
+            "loose preparation, least_loaded rule: target 2D porosity, reached within half a "
+            "grain's area (0.2385: the paper's U14)",
+            minimum=0.0,
+            maximum=1.0,
+            exclusive_minimum=True,
+            exclusive_maximum=True,
+        ),
+        Field(
             "rattler_contacts",
             int,
             3,
-            "loose preparation: free grains with fewer contacts are removed, repeatedly "
-            "(3: the 2D stability count of a nearly frictionless disc, gives 0.238 for the "
-            "24x70 layer at 2.4 MPa, the paper 0.2385; 1: only grains without contacts, "
-            "the paper's literal rule, gives 0.184)",
+            "loose preparation, contacts rule: free grains with fewer contacts are removed, "
+            "repeatedly (3: the 2D stability count of a nearly frictionless disc; 1: only "
+            "grains without contacts, the paper's literal rule)",
             minimum=1,
         ),
         Field(

@@ -12,9 +12,10 @@ does not say how; we:
    less than ``tolerance`` over the last chunk, and the kinetic energy per grain is below
    1e-9 of the elastic work scale; velocities and spins are then zeroed.
 
-The ``"loose"`` variant (U14) then removes the free grains that carry no load: those with
-fewer than ``rattler_contacts`` contacts (default 3, the 2D stability count of a nearly
-frictionless disc), repeatedly until none is left (docs/physics.md, "Preparation").
+The ``"loose"`` variant (U14) then removes free grains that carry no load, the
+least-loaded first, until the layer reaches ``loose_porosity`` (default 0.2385, the
+paper's U14), or, with ``loose_rule = "contacts"``, those with fewer than
+``rattler_contacts`` contacts, repeatedly (docs/physics.md, "Preparation").
 
 Packings are cached as ``.npz`` files keyed by every parameter that shapes them, so a layer
 is prepared once per machine and reused (``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
@@ -230,17 +231,75 @@ def remove_rattlers(
         if not drop.any():
             break
         keep &= ~drop
-    n_free = int(keep[:nf].sum())
+    return _keep(state, keep)
+
+
+def grain_load(state: GrainState, box: Box, contact: HertzMindlin) -> np.ndarray:
+    """Load of each grain: the sum of its contacts' normal forces over its radius [N/m].
+
+    Proportional to the grain's mean stress (the trace of its Love–Weber stress tensor over
+    its area, up to a constant), so a grain in a stress chain ranks high and a rattler
+    (no contact) is zero.
+    """
+    from ..model import Model
+
+    model = Model(state, box, contact, ShearWalls(shear_velocity=0.0))
+    pairs, fn, _ = model.contact_forces()
+    load = np.bincount(pairs[:, 0], weights=fn, minlength=state.n)
+    load += np.bincount(pairs[:, 1], weights=fn, minlength=state.n)
+    return load / state.radius
+
+
+def _keep(state: GrainState, keep: np.ndarray) -> GrainState:
     return GrainState(
         state.position[keep],
         state.velocity[keep],
         state.omega[keep],
         state.radius[keep],
-        n_free,
+        int(keep[: state.n_free].sum()),
         state.n_bottom,
         state.n_top,
         state.density,
     )
+
+
+def remove_least_loaded(
+    state: GrainState, box: Box, contact: HertzMindlin, porosity: float
+) -> tuple[GrainState, dict]:
+    """Loosen a compacted layer to ``porosity`` by removing its least-loaded free grains.
+
+    The paper's loose layer (U14) is its dense one with "all grains that have no contacting
+    neighbors, and thus are not participating in stress chains" removed, giving 0.2385 from
+    0.1719. Our compacted layers hold fewer grains without contacts than that (docs/physics.md,
+    "Preparation"), so we continue the paper's ranking: the free grains are ordered by their
+    load (:func:`grain_load`; grains without contacts, load 0, first, ties by index) and
+    removed in that order until the layer's porosity (:func:`layer_porosity`) is the nearest
+    it can be to ``porosity`` (within half a grain's area). The removed grains carry the
+    smallest share of the network's load that any removal of that many grains could, so the
+    stress chains that hold σ_n stay; the report's ``removed_load_share`` says how much.
+    A layer already at or above ``porosity`` is returned unchanged.
+
+    Returns (loose state, report with ``removed``, ``removed_load_share``, ``porosity``).
+    """
+    nf = state.n_free
+    load = grain_load(state, box, contact)
+    order = np.argsort(load[:nf], kind="stable")
+    area = np.pi * state.radius[order] ** 2
+    excess = (porosity - layer_porosity(state, box)) * box.length * box.height
+    n = 0
+    if excess > 0:
+        removed = np.concatenate([[0.0], np.cumsum(area)])
+        n = int(np.argmin(np.abs(removed - excess)))
+    keep = np.ones(state.n, dtype=bool)
+    keep[order[:n]] = False
+    total = float(load[:nf].sum())
+    share = float(load[order[:n]].sum() / total) if total > 0 else 0.0
+    loose = _keep(state, keep)
+    return loose, {
+        "removed": n,
+        "removed_load_share": share,
+        "porosity": layer_porosity(loose, box),
+    }
 
 
 def prepare_layer(
@@ -253,6 +312,8 @@ def prepare_layer(
     preparation: str = "dense",
     friction: float = 0.1,
     rattler_contacts: int = 3,
+    loose_rule: str = "least_loaded",
+    loose_porosity: float = 0.2385,
     cache: str | os.PathLike | None = None,
     use_cache: bool = True,
     progress: Callable[[int, dict], None] | None = None,
@@ -266,10 +327,14 @@ def prepare_layer(
         normal_stress: σ_n of the compaction [Pa].
         contact: grain material (friction of the compaction is ``friction``).
         seed: RNG seed of the packing.
-        preparation: ``"dense"`` or ``"loose"`` (rattlers removed after compaction).
+        preparation: ``"dense"`` or ``"loose"`` (free grains removed after compaction).
         friction: contact friction during compaction.
-        rattler_contacts: ``"loose"`` removes the free grains with fewer contacts than this,
-            repeatedly (:func:`remove_rattlers`).
+        rattler_contacts: the ``"contacts"`` rule removes the free grains with fewer
+            contacts than this, repeatedly (:func:`remove_rattlers`).
+        loose_rule: how ``"loose"`` removes grains: ``"least_loaded"`` (the least-loaded
+            grains until ``loose_porosity``, :func:`remove_least_loaded`) or
+            ``"contacts"`` (by contact count, ``rattler_contacts``).
+        loose_porosity: the ``"least_loaded"`` rule's target 2D porosity [-].
         cache: cache directory (default ``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
         use_cache: read/write the cache.
         progress: ``progress(steps, diagnostics)`` after each chunk.
@@ -284,6 +349,8 @@ def prepare_layer(
     require("layer.rows", rows, isinstance(rows, int) and rows >= 1, "an int >= 1")
     require("layer.diameter", diameter, diameter > 0, "> 0 [m]")
     require_choice("layer.preparation", preparation, ("dense", "loose"))
+    require_choice("layer.loose_rule", loose_rule, ("least_loaded", "contacts"))
+    require("layer.loose_porosity", loose_porosity, 0.0 < loose_porosity < 1.0, "in (0, 1)")
     params = {
         "version": PREPARATION_VERSION,
         "columns": columns,
@@ -311,8 +378,14 @@ def prepare_layer(
             report["cache"] = str(path) if use_cache else ""
             report["from_cache"] = False
     if preparation == "loose":
-        state = remove_rattlers(state, box, contact, rattler_contacts)
+        report["loose_rule"] = loose_rule
+        if loose_rule == "least_loaded":
+            state, removal = remove_least_loaded(state, box, contact, loose_porosity)
+            report["loose_porosity"] = float(loose_porosity)
+            report["removed_load_share"] = removal["removed_load_share"]
+        else:
+            state = remove_rattlers(state, box, contact, rattler_contacts)
+            report["rattler_contacts"] = int(rattler_contacts)
         report["removed_rattlers"] = int(columns * rows - state.n_free)
-        report["rattler_contacts"] = int(rattler_contacts)
         report["porosity"] = layer_porosity(state, box)
     return state, box, report
