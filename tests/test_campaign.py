@@ -341,6 +341,15 @@ def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
     text = path.read_text()
     assert "carried over" in text
     assert "partial: " in text  # one realisation per preset: no verdict yet
+    legacy_rows = [line for line in text.splitlines() if f"| {legacy} | stop_time" in line]
+    assert legacy_rows and all("its part's claims (carried over)" in r for r in legacy_rows)
+    assert f"| D3 | {legacy} | — | — | — | — |" in text  # not finished: judged by nothing
+    # the legacy part's runs published again with analyses: those count, the old rows not
+    path = combine_published([legacy, part_a], tmp_path / "again")
+    rows = [line for line in path.read_text().splitlines() if line.startswith("| U13 |")]
+    assert len(rows) == 2
+    assert f"no: superseded by {part_a}" in next(r for r in rows if f"| {legacy} |" in r)
+    assert next(r for r in rows if f"| {part_a} |" in r).endswith("| analysis |")
     from poregrain.campaign.publish import verdict
 
     full = {"holds": "yes", "runs": ["D1"], "missing": [], "realisations": {"D1": 3}}

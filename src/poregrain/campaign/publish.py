@@ -287,13 +287,26 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
         )
     for figure in combined.get("figures", []):
         lines += ["", f"![{Path(figure).stem}]({figure})"]
-    lines += ["", "## Runs", "", "| run | source | stop | simulated [s] | wall [s] |",
-              "|---|---|---|---|---|"]  # fmt: skip
+    lines += ["", "## Runs", "", "| run | source | stop | simulated [s] | wall [s] | judged |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
     for row in combined["table"]:
         wall = row.get("total_wall_s") or row.get("wall_time_s")
         lines.append(
             f"| {row.get('preset')} | {row['source']} | {row.get('stop_reason') or '—'} | "
             f"{row.get('simulated_time') or '—'} | "
-            f"{'—' if wall is None else f'{float(wall):.0f}'} |"
+            f"{'—' if wall is None else f'{float(wall):.0f}'} | "
+            f"{_judged(row, combined['runs'])} |"
         )
     return lines
+
+
+def _judged(row: Mapping[str, Any], runs: Mapping[str, Any]) -> str:
+    """How a listed run enters the combined claims: by its published analysis, not at all
+    (another part's analysis of the same run key counts instead), or through its part's
+    carried-over claims (a part published without analyses)."""
+    run = str(row.get("preset"))
+    if run not in runs:
+        return "—" if row.get("action") == "not finished" else "its part's claims (carried over)"
+    if runs[run]["source"] == row["source"]:
+        return "analysis"
+    return f"no: superseded by {runs[run]['source']}"
