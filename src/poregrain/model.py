@@ -13,6 +13,7 @@ from dataclasses import asdict, replace
 import numpy as np
 
 from .errors import InstabilityError
+from .fluid import layout as fl
 from .grains import engine
 from .grains import parameters as gp
 from .grains.hertz_mindlin import HertzMindlin
@@ -164,6 +165,8 @@ class Model:
         if self.energy_audit:
             self.energy[gp.E_K0] = self.kinetic_energy()
             self.energy[gp.E_U0] = self.elastic_energy()
+            if self.fluid is not None:
+                self.fluid.field.start_audit(self.box.thickness)
 
     # ------------------------------------------------------------------ setup
     @property
@@ -467,8 +470,16 @@ class Model:
         works on the grains): zero to round-off (the integrator's bookkeeping).
         ``energy_residual`` = ΔK + ΔU + dissipation − work of the walls, fluid, gravity,
         drag and tangential stiffness: the energy the time stepping created (> 0) or lost
-        (< 0); the fluid counts as an outside force here (its stored and Darcy-dissipated
-        energy are not in the audit).
+        (< 0); the fluid counts as an outside force here.
+
+        With a pore fluid, its side too (`FluidField.audit_terms`): ``energy_fluid`` (stored,
+        ½ Σ βΦP²V), ``work_fluid_forcing`` (what the grains' compaction put into it),
+        ``work_fluid_storage`` (Φ and cell-volume changes at fixed P), ``dissipation_darcy``,
+        ``work_fluid_boundary``, ``work_fluid_cavitation``, ``work_fluid_walls`` (the fluid's
+        work on the walls), ``energy_fluid_residual`` (the fluid solve's own energy error:
+        its backward-Euler damping and splitting) and ``energy_coupling_residual`` =
+        forcing + work of the fluid on grains and walls: the energy the two-way coupling
+        creates (> 0) or loses (< 0); exact coupling keeps it 0.
         """
         e = self.energy
         if e.size == 0:
@@ -481,7 +492,7 @@ class Model:
         on_grains += e[gp.E_WORK_DRAG]
         outside = e[gp.E_WORK_WALLS] + e[gp.E_WORK_FLUID] + e[gp.E_WORK_GRAVITY]
         outside += e[gp.E_WORK_DRAG]
-        return {
+        out = {
             "energy_elastic": u,
             "work_contacts": float(e[gp.E_WORK_CONTACTS]),
             "work_fluid": float(e[gp.E_WORK_FLUID]),
@@ -496,6 +507,13 @@ class Model:
                 d_k + d_u + e[gp.E_DAMPING] + e[gp.E_FRICTION] - outside - e[gp.E_STIFFNESS]
             ),
         }
+        if self.fluid is not None:
+            side = self.fluid.field.audit_terms(self.box.thickness)
+            out.update(side)
+            out["energy_coupling_residual"] = (
+                side["work_fluid_forcing"] + out["work_fluid"] + side["work_fluid_walls"]
+            )
+        return out
 
     def contact_stress(self, pairs: np.ndarray, fn: np.ndarray) -> np.ndarray:
         """Contact-borne mean normal stress of each grain [Pa]: Σ_c R_i F_n / (2 A_i h)."""
@@ -581,6 +599,11 @@ class Model:
             self.fluid.set_state(
                 {k[len("fluid_") :]: v for k, v in state.items() if k.startswith("fluid_")}
             )
+            clock = self.fluid.field.clock
+            if not self.energy_audit:
+                clock[fl.C_AUDIT] = 0.0
+            elif clock[fl.C_AUDIT] == 0.0 or "energy" not in state:  # starts here
+                self.fluid.field.start_audit(self.box.thickness)
 
     def describe(self) -> dict:
         """Parameters of the model as plain data (for summaries)."""

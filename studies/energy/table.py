@@ -7,8 +7,10 @@
 Per run (``summary.json`` → ``energy_audit``, sums over the whole run) the terms are
 divided by the walls' work: the residual (energy the time stepping created), the fluid's
 work on the grains, the contacts' dissipation (damping + sliding) and the closure (round-off
-check). Each scheme gets mean ± standard error over its packings and, paired by seed, the
-difference of the residual from k = 1.
+check); the fluid side: the compaction's p dV work on the fluid and its Darcy dissipation
+over the walls' work, the fluid solve's residual and the coupling residual over the p dV
+work. Each scheme gets mean ± standard error over its packings and, paired by seed, the
+differences of the residual and of the coupling residual from k = 1.
 """
 
 from __future__ import annotations
@@ -26,7 +28,12 @@ TERMS = (
     ("fluid", "W_fluid / W_walls"),
     ("dissipation", "(D_damping + D_friction) / W_walls"),
     ("closure", "|closure| / W_walls"),
+    ("forcing", "fluid: compaction's p dV work / W_walls"),
+    ("darcy", "fluid: Darcy dissipation / W_walls"),
+    ("fluid_residual", "fluid: solve's residual / p dV work"),
+    ("coupling", "coupling residual / p dV work"),
 )
+NAN = math.nan
 
 
 def _run(folder: Path) -> dict | None:
@@ -46,6 +53,10 @@ def _run(folder: Path) -> dict | None:
         "fluid": a["work_fluid"] / w,
         "dissipation": (a["dissipation_damping"] + a["dissipation_friction"]) / w,
         "closure": abs(a["energy_closure"]) / w,
+        "forcing": a.get("work_fluid_forcing", NAN) / w,
+        "darcy": a.get("dissipation_darcy", NAN) / w,
+        "fluid_residual": a.get("energy_fluid_residual", NAN) / a.get("work_fluid_forcing", NAN),
+        "coupling": a.get("energy_coupling_residual", NAN) / a.get("work_fluid_forcing", NAN),
         "work_walls_J": w,
     }
 
@@ -66,8 +77,9 @@ def table(folders: list[Path]) -> dict:
     for k in schemes:
         rows = [r for r in runs if r["substeps"] == k]
         cell = {name: _mse(r[name] for r in rows) for name, _ in TERMS}
-        diffs = [r["residual"] - ref[r["seed"]]["residual"] for r in rows if r["seed"] in ref]
-        cell["residual_paired"] = _mse(diffs)
+        for name in ("residual", "coupling"):
+            diffs = [r[name] - ref[r["seed"]][name] for r in rows if r["seed"] in ref]
+            cell[f"{name}_paired"] = _mse(diffs)
         out["cells"][str(k)] = cell
     return out
 
@@ -76,7 +88,11 @@ def markdown(data: dict) -> str:
     cells = data["cells"]
     head = "| measure | " + " | ".join(f"substeps = {k}" for k in cells) + " |"
     lines = [head, "|---|" + "---|" * len(cells)]
-    for name, label in (*TERMS, ("residual_paired", "residual − residual(k = 1), paired")):
+    paired = (
+        ("residual_paired", "residual − residual(k = 1), paired"),
+        ("coupling_paired", "coupling residual − its k = 1 value, paired"),
+    )
+    for name, label in (*TERMS, *paired):
         parts = []
         for cell in cells.values():
             m, se, n = cell[name]

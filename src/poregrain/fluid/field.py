@@ -18,6 +18,7 @@ import numpy as np
 from poregrain.fluid import layout as K
 from poregrain.fluid.boundary_conditions import Drained, PartiallyDrained, Undrained
 from poregrain.fluid.pore_fluid import PoreFluid
+from poregrain.fluid.pressure import stored_energy
 from poregrain.fluid.step import fluid_init, fluid_step, refresh_gradient
 
 
@@ -212,6 +213,39 @@ class FluidField:
                              self.work, self.iparams, self.rparams, self.reference, self.held,
                              float(thickness))  # fmt: skip
 
+    def stored_energy(self, thickness: float) -> float:
+        """The fluid's stored compression energy ½ Σ βΦP² V [J] now (Φ of the last solve,
+        the cells of the last seen wall lines; h = ``thickness`` [m])."""
+        n = self.nx * self.ny
+        return float(
+            stored_energy(self.pressure.reshape(n), self.porosity.reshape(n), self.nx,
+                          self.ny, self.dx, self.dy(), self.rparams[K.RP_BETA],
+                          float(thickness))
+        )  # fmt: skip
+
+    def start_audit(self, thickness: float) -> None:
+        """Start the fluid side of the energy audit here: the running sums (``C_E_*``) from
+        zero, the stored energy now as their reference."""
+        self.clock[K.C_AUDIT : K.N_CLOCK] = 0.0
+        self.clock[K.C_AUDIT] = 1.0
+        self.clock[K.C_E_F0] = self.clock[K.C_E_LAST] = self.stored_energy(thickness)
+
+    def audit_terms(self, thickness: float) -> dict[str, float]:
+        """The fluid side of the energy audit since it started [J] (docs/physics.md)."""
+        c = self.clock
+        stored = self.stored_energy(thickness)
+        inflow = c[K.C_E_FORCING] + c[K.C_E_STORAGE] + c[K.C_E_BOUNDARY] + c[K.C_E_CAVITATION]
+        return {
+            "energy_fluid": stored,
+            "work_fluid_forcing": float(c[K.C_E_FORCING]),
+            "work_fluid_storage": float(c[K.C_E_STORAGE]),
+            "dissipation_darcy": float(c[K.C_E_DARCY]),
+            "work_fluid_boundary": float(c[K.C_E_BOUNDARY]),
+            "work_fluid_cavitation": float(c[K.C_E_CAVITATION]),
+            "work_fluid_walls": float(c[K.C_E_WALLS]),
+            "energy_fluid_residual": float(stored - c[K.C_E_F0] - inflow + c[K.C_E_DARCY]),
+        }
+
     def initialize(self, position, radius, n_free, n_bottom, y_bottom=None, y_top=None):
         """Compute Φ from the grains and set Φ_prev = Φ (calls `kernels.fluid_init`); the
         grain positions become the reference of the first sub-step interval."""
@@ -356,6 +390,9 @@ class FluidField:
             state["blocks"] = np.stack(
                 [old[K.N_CLOCK + k * n : K.N_CLOCK + (k + 1) * n] for k in old_blocks]
             )
+        clock = np.asarray(state["clock"])
+        if clock.size < K.N_CLOCK:  # (written before the audit's slots: audit off)
+            state["clock"] = np.concatenate([clock, np.zeros(K.N_CLOCK - clock.size)])
         for name, arr in (
             ("pressure", self.pressure),
             ("porosity", self.porosity),

@@ -91,7 +91,19 @@ C_FORCE_BOTTOM = 4  # fluid force on the bottom wall along +y at the last solve 
 C_FORCE_TOP = 5  # fluid force on the top wall along +y at the last solve [N]
 C_RATE_BOTTOM = 6  # its change per grain step, extrapolated between solves [N]
 C_RATE_TOP = 7
-N_CLOCK = 8
+# the fluid side of the energy audit (`Model(energy_audit=True)`; docs/physics.md), per solve
+# [J]: on when C_AUDIT != 0; the stored energy ½ Σ βΦP² V at the audit's start and after the
+# last solve, and the running sums of what changed it
+C_AUDIT = 8
+C_E_F0 = 9  # stored energy when the audit started [J]
+C_E_LAST = 10  # stored energy after the last solve [J]
+C_E_FORCING = 11  # the forcing's p dV work on the fluid, −Σ V Δt ∇·u_s P (Eq. 15) [J]
+C_E_STORAGE = 12  # change of ½βΦP²V by Φ and the cell volumes at fixed P [J]
+C_E_DARCY = 13  # Darcy dissipation Σ_faces Δt (k/η) |ΔP|²-form at the solved P [J]
+C_E_BOUNDARY = 14  # work of the boundaries (drained rows' flux, partially drained walls) [J]
+C_E_CAVITATION = 15  # change by the cavitation floor [J]
+C_E_WALLS = 16  # work of the fluid's forces on the moving walls [J]
+N_CLOCK = 17
 
 # --- work layout ------------------------------------------------------------------------------
 #: Node blocks: 0 gx, 1 gy (the cached ∇P/(1−Φ), state), 2 perm, 3 div / x-face

@@ -21,6 +21,14 @@ from .layout import (
     B_VAPOUR,
     BC_DRAINED,
     BC_PARTIAL,
+    C_AUDIT,
+    C_E_BOUNDARY,
+    C_E_CAVITATION,
+    C_E_DARCY,
+    C_E_FORCING,
+    C_E_LAST,
+    C_E_STORAGE,
+    C_E_WALLS,
     C_FORCE_BOTTOM,
     C_FORCE_TOP,
     C_MEAN_DPHIDT,
@@ -361,6 +369,82 @@ def gradient_field(gx, gy, P, solid_free, nx, ny, inv_dx, inv_dy):
         gx[k] = (P[o] - P[k - 1]) * hx / solid_free[k]
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def stored_energy(P, phi, nx, ny, dx, dy, beta, thickness):
+    """The fluid's stored (compression) energy ½ Σ_n β Φ_n P_n² V_n [J] on flat (ny·nx)
+    arrays; V_n = dx h_i thickness, h_i = dy inside and dy/2 on the wall rows."""
+    acc = 0.0
+    for i in range(ny):
+        h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
+        row = 0.0
+        for k in range(i * nx, (i + 1) * nx):
+            row += phi[k] * P[k] * P[k]
+        acc += row * h
+    return 0.5 * beta * dx * thickness * acc
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def darcy_dissipation(P, tx, ty, nx, ny):
+    """Σ_faces t_f (ΔP_f)² [J per m of thickness] with the face transmissibilities × Δt of
+    `face_transmissibilities`: the Darcy dissipation (k/η)|∇P|² V Δt of one solve."""
+    acc = 0.0
+    for i in range(ny):
+        o = i * nx
+        for j in range(nx - 1):
+            d = P[o + j + 1] - P[o + j]
+            acc += tx[o + j] * d * d
+        d = P[o] - P[o + nx - 1]
+        acc += tx[o + nx - 1] * d * d
+    for k in range(nx * (ny - 1)):
+        d = P[k + nx] - P[k]
+        acc += ty[k] * d * d
+    return acc
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def boundary_work(P, phi, ty, nx, ny, dx, dy, dt, beta, bc_bottom, p_bottom, cond_bottom,
+                  bc_top, p_top, cond_top):  # fmt: skip
+    """Work of the boundaries on the fluid over one solve [J per m of thickness], at the
+    solved P: a drained row's flux into the layer times its pressure, Σ p_b t (p_b − P_adj);
+    a partially drained wall's Δt c dx (p_b − P) P."""
+    acc = 0.0
+    o = nx * (ny - 1)
+    if bc_bottom == BC_DRAINED:
+        for j in range(nx):
+            acc += p_bottom * ty[j] * (p_bottom - P[nx + j])
+    elif bc_bottom == BC_PARTIAL:
+        g = dt * cond_bottom * dx
+        for j in range(nx):
+            acc += g * (p_bottom - P[j]) * P[j]
+    if bc_top == BC_DRAINED:
+        for j in range(nx):
+            acc += p_top * ty[o - nx + j] * (p_top - P[o - nx + j])
+    elif bc_top == BC_PARTIAL:
+        g = dt * cond_top * dx
+        for j in range(nx):
+            acc += g * (p_top - P[o + j]) * P[o + j]
+    return acc
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def forcing_work(P, p_old, phi, nx, ny, dx, dy, beta, bc_bottom, bc_top):
+    """The forcing's work on the fluid over one solve [J per m of thickness]: Σ_n β Φ_n V_n
+    (P_n − P_old,n) P_old,n = −Σ V Δt ∇·u_s P_old (Eq. 15), the p dV work of the solid at the
+    pressure before the forcing, on the rows the sweeps solve (a drained row is reset). The
+    rest of the stored-energy change, ½ Σ βΦV (ΔP)², is the forcing step's own O(Δt) term
+    (it goes into the fluid's residual, as the backward-Euler damping that takes it out)."""
+    acc = 0.0
+    i_lo = 1 if bc_bottom == BC_DRAINED else 0
+    i_hi = ny - 1 if bc_top == BC_DRAINED else ny
+    for i in range(i_lo, i_hi):
+        h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
+        row = 0.0
+        for k in range(i * nx, (i + 1) * nx):
+            row += phi[k] * (P[k] - p_old[k]) * p_old[k]
+        acc += row * h
+    return beta * dx * acc
+
+
 @njit(cache=True)
 def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top, Lx, y_bottom,
                y_top, thickness, dt_f):  # fmt: skip
@@ -388,6 +472,10 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
         ux, uy = _velocity_blocks(work, nx, ny)
         staggered_divergence(div, ux, uy, v_bottom, v_top, nx, ny, dx, dy)
     perm = _flat_block(work, B_PERM, nx, ny)
+    audit = clock[C_AUDIT] != 0.0
+    p_old = _flat_block(work, B_ELIM, nx, ny)  # (scratch of the sweeps, free until then)
+    if audit:
+        p_old[:] = Pf
     acc = update_nodes(
         phi.reshape(n), phi_prev.reshape(n), solid, Pf, div, _flat_block(work, B_DLOG, nx, ny),
         perm, line[0:nx], line[m : m + nx], nx, ny, dx, dy, dt_f, solve, forcing, beta,
@@ -396,26 +484,49 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
     )  # fmt: skip
     # area-weighted mean dΦ/dt over the interval (diagnostic)
     clock[C_MEAN_DPHIDT] = acc / (nx * (ny - 1)) / dt_f
+    phf = phi.reshape(n)
+    bcb = iparams[IP_BC_BOTTOM]
+    bct = iparams[IP_BC_TOP]
+    if audit:  # Φ and the cells changed at the old P; the forcing moved P
+        e_old = stored_energy(p_old, phf, nx, ny, dx, dy, beta, thickness)
+        clock[C_E_STORAGE] += e_old - clock[C_E_LAST]
+        if solve:
+            clock[C_E_FORCING] += thickness * forcing_work(
+                Pf, p_old, phf, nx, ny, dx, dy, beta, bcb, bct
+            )
     if solve:
         tx = _flat_block(work, B_TX, nx, ny)
         ty = _flat_block(work, B_TY, nx, ny)
         face_transmissibilities(tx, ty, perm, nx, ny, dt_f, dx, dy, rparams[RP_ETA])
         adi_sweeps(
-            Pf, phi.reshape(n), tx, ty, _flat_block(work, B_ELIM, nx, ny),
+            Pf, phf, tx, ty, _flat_block(work, B_ELIM, nx, ny),
             _flat_block(work, B_CYC, nx, ny), line[2 * m : 3 * m], line[3 * m : 4 * m], nx,
-            ny, dx, dy, dt_f, beta, iparams[IP_BC_BOTTOM], rparams[RP_PB_BOTTOM],
-            rparams[RP_COND_BOTTOM], iparams[IP_BC_TOP], rparams[RP_PB_TOP],
-            rparams[RP_COND_TOP],
+            ny, dx, dy, dt_f, beta, bcb, rparams[RP_PB_BOTTOM], rparams[RP_COND_BOTTOM], bct,
+            rparams[RP_PB_TOP], rparams[RP_COND_TOP],
         )  # fmt: skip
+        if audit:
+            clock[C_E_DARCY] += thickness * darcy_dissipation(Pf, tx, ty, nx, ny)
+            clock[C_E_BOUNDARY] += thickness * boundary_work(
+                Pf, phf, ty, nx, ny, dx, dy, dt_f, beta, bcb, rparams[RP_PB_BOTTOM],
+                rparams[RP_COND_BOTTOM], bct, rparams[RP_PB_TOP], rparams[RP_COND_TOP],
+            )  # fmt: skip
         floor = rparams[RP_CAVITATION]
         if floor == floor:  # the cavitation floor (NaN: off)
-            cavitate(Pf, phi.reshape(n), _flat_block(work, B_VAPOUR, nx, ny), floor, beta)
+            e_before = stored_energy(Pf, phf, nx, ny, dx, dy, beta, thickness) if audit else 0.0
+            cavitate(Pf, phf, _flat_block(work, B_VAPOUR, nx, ny), floor, beta)
+            if audit:
+                e_after = stored_energy(Pf, phf, nx, ny, dx, dy, beta, thickness)
+                clock[C_E_CAVITATION] += e_after - e_before
+    if audit:
+        clock[C_E_LAST] = stored_energy(Pf, phf, nx, ny, dx, dy, beta, thickness)
     gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf, solid,
                    nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom))  # fmt: skip
     fb = 0.0
     ft = 0.0
     if iparams[IP_MODE] != MODE_PRESCRIBED:
         fb, ft = wall_fluid_forces(P, Lx, thickness)
+        if audit:
+            clock[C_E_WALLS] += (fb * v_bottom + ft * v_top) * dt_f
     substeps = iparams[IP_SUBSTEPS]
     rb = 0.0
     rt = 0.0
