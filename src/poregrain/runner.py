@@ -273,6 +273,17 @@ def build_model(
             value,
         )
     info = {"preparation": report, "time_step": step, "dt": dt}
+    if "removed_rattlers" in report:
+        rule = (
+            f"the least-loaded, carrying {100 * report['removed_load_share']:.2g} % of the load, "
+            f"to reach {report['loose_porosity']:g}"
+            if report["loose_rule"] == "least_loaded"
+            else f"those with fewer than {report['rattler_contacts']} contacts, repeatedly"
+        )
+        say(
+            f"loose: {report['removed_rattlers']} free grains removed from the compacted layer "
+            f"(porosity {report['dense_porosity']:.4f}): {rule}"
+        )
     say(
         f"layer ready: {state.n_free} grains, porosity {report['porosity']:.4f}, "
         f"dt = {dt:.3e} s ({'set' if run['dt'] else 'automatic'}, safety {run['dt_safety']}, "
