@@ -21,6 +21,16 @@ from poregrain.fluid.pore_fluid import PoreFluid
 from poregrain.fluid.pressure import stored_energy
 from poregrain.fluid.step import fluid_init, fluid_step, refresh_gradient
 
+#: the fluid audit's running sums: time-series name and clock slot
+AUDIT_SLOTS = (
+    ("work_fluid_forcing", K.C_E_FORCING),
+    ("work_fluid_storage", K.C_E_STORAGE),
+    ("dissipation_darcy", K.C_E_DARCY),
+    ("work_fluid_boundary", K.C_E_BOUNDARY),
+    ("work_fluid_cavitation", K.C_E_CAVITATION),
+    ("work_fluid_walls", K.C_E_WALLS),
+)
+
 
 @dataclass
 class FluidState:
@@ -235,16 +245,10 @@ class FluidField:
         c = self.clock
         stored = self.stored_energy(thickness)
         inflow = c[K.C_E_FORCING] + c[K.C_E_STORAGE] + c[K.C_E_BOUNDARY] + c[K.C_E_CAVITATION]
-        return {
-            "energy_fluid": stored,
-            "work_fluid_forcing": float(c[K.C_E_FORCING]),
-            "work_fluid_storage": float(c[K.C_E_STORAGE]),
-            "dissipation_darcy": float(c[K.C_E_DARCY]),
-            "work_fluid_boundary": float(c[K.C_E_BOUNDARY]),
-            "work_fluid_cavitation": float(c[K.C_E_CAVITATION]),
-            "work_fluid_walls": float(c[K.C_E_WALLS]),
-            "energy_fluid_residual": float(stored - c[K.C_E_F0] - inflow + c[K.C_E_DARCY]),
-        }
+        out = {"energy_fluid": stored}
+        out.update((name, float(c[slot])) for name, slot in AUDIT_SLOTS)
+        out["energy_fluid_residual"] = float(stored - c[K.C_E_F0] - inflow + c[K.C_E_DARCY])
+        return out
 
     def initialize(self, position, radius, n_free, n_bottom, y_bottom=None, y_top=None):
         """Compute Φ from the grains and set Φ_prev = Φ (calls `kernels.fluid_init`); the
