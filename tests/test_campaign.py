@@ -356,3 +356,17 @@ def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
     assert verdict(full) == "**yes**"
     assert verdict({**full, "realisations": {"D1": 2}}).startswith("partial: yes so far")
     assert verdict({**full, "holds": "not evaluated"}) == "**not evaluated**"
+
+
+def test_trim_analysis_keeps_counts_and_the_first_events() -> None:
+    from poregrain.campaign.publish import MAX_EVENTS, trim_analysis
+
+    events = [{"start": float(i)} for i in range(3 * MAX_EVENTS)]
+    liq = {"count": len(events), "events": events, "raw": {"count": 5, "events": events[:5]}}
+    out = trim_analysis({"liquefaction": liq, "profiles": [{"time": 0.1, "z": [0.0, 1.0]}]})
+    assert out["liquefaction"]["count"] == 3 * MAX_EVENTS
+    assert out["liquefaction"]["events"] == events[:MAX_EVENTS]
+    assert out["liquefaction"]["raw"]["events"] == events[:5]  # short lists stay whole
+    assert out["profiles"] == [{"time": 0.1}]
+    assert any("liquefaction.events" in note for note in out["trimmed"])
+    assert len(liq["events"]) == 3 * MAX_EVENTS  # the input is not changed

@@ -78,7 +78,27 @@ def trim_analysis(analysis: Mapping[str, Any]) -> dict[str, Any]:
             for p in profiles
         ]
         out["trimmed"] = ["profiles: arrays (y, z, pressure, predictions) left out"]
+    # a steadily liquefied layer (U14) crosses μ_a = 0 thousands of times: keep the counts
+    # (what the claims read) and the first events of each list
+    liq = out.get("liquefaction")
+    if isinstance(liq, dict):
+        liq = out["liquefaction"] = dict(liq)
+        for owner, path in ((liq, "liquefaction.events"), (None, "liquefaction.raw.events")):
+            if owner is None:
+                if not isinstance(liq.get("raw"), dict):
+                    continue
+                owner = liq["raw"] = dict(liq["raw"])
+            events = owner.get("events")
+            if isinstance(events, list) and len(events) > MAX_EVENTS:
+                owner["events"] = events[:MAX_EVENTS]
+                out.setdefault("trimmed", []).append(
+                    f"{path}: the first {MAX_EVENTS} of {len(events)} kept"
+                )
     return out
+
+
+#: events per list a published analysis keeps (the counts stay whole)
+MAX_EVENTS = 20
 
 
 def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
