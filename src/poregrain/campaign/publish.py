@@ -82,19 +82,23 @@ def trim_analysis(analysis: Mapping[str, Any]) -> dict[str, Any]:
     # (what the claims read) and the first events of each list
     liq = out.get("liquefaction")
     if isinstance(liq, dict):
-        liq = out["liquefaction"] = dict(liq)
-        for owner, path in ((liq, "liquefaction.events"), (None, "liquefaction.raw.events")):
-            if owner is None:
-                if not isinstance(liq.get("raw"), dict):
-                    continue
-                owner = liq["raw"] = dict(liq["raw"])
-            events = owner.get("events")
-            if isinstance(events, list) and len(events) > MAX_EVENTS:
-                owner["events"] = events[:MAX_EVENTS]
-                out.setdefault("trimmed", []).append(
-                    f"{path}: the first {MAX_EVENTS} of {len(events)} kept"
-                )
+        out["liquefaction"] = liq = _trim_events(liq, "liquefaction", out)
+        if isinstance(liq.get("raw"), dict):
+            liq["raw"] = _trim_events(liq["raw"], "liquefaction.raw", out)
     return out
+
+
+def _trim_events(part: Mapping[str, Any], path: str, out: dict[str, Any]) -> dict[str, Any]:
+    """A copy of ``part`` with its ``events`` list cut to :data:`MAX_EVENTS`, noted in
+    ``out["trimmed"]``."""
+    part = dict(part)
+    events = part.get("events")
+    if isinstance(events, list) and len(events) > MAX_EVENTS:
+        part["events"] = events[:MAX_EVENTS]
+        out.setdefault("trimmed", []).append(
+            f"{path}.events: the first {MAX_EVENTS} of {len(events)} kept"
+        )
+    return part
 
 
 #: events per list a published analysis keeps (the counts stay whole)

@@ -369,13 +369,19 @@ def gradient_field(gx, gy, P, solid_free, nx, ny, inv_dx, inv_dy):
         gx[k] = (P[o] - P[k - 1]) * hx / solid_free[k]
 
 
+@njit(inline="always")
+def row_height(i, ny, dy):
+    """Height of node row i's control volume [m]: dy inside, dy/2 on the wall rows."""
+    return dy if (i > 0 and i < ny - 1) else 0.5 * dy
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def stored_energy(P, phi, nx, ny, dx, dy, beta, thickness):
     """The fluid's stored (compression) energy ½ Σ_n β Φ_n P_n² V_n [J] on flat (ny·nx)
     arrays; V_n = dx h_i thickness, h_i = dy inside and dy/2 on the wall rows."""
     acc = 0.0
     for i in range(ny):
-        h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
+        h = row_height(i, ny, dy)
         row = 0.0
         for k in range(i * nx, (i + 1) * nx):
             row += phi[k] * P[k] * P[k]
@@ -402,8 +408,8 @@ def darcy_dissipation(P, tx, ty, nx, ny):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def boundary_work(P, phi, ty, nx, ny, dx, dy, dt, beta, bc_bottom, p_bottom, cond_bottom,
-                  bc_top, p_top, cond_top):  # fmt: skip
+def boundary_work(P, ty, nx, ny, dx, dt, bc_bottom, p_bottom, cond_bottom, bc_top, p_top,
+                  cond_top):  # fmt: skip
     """Work of the boundaries on the fluid over one solve [J per m of thickness], at the
     solved P: a drained row's flux into the layer times its pressure, Σ p_b t (p_b − P_adj);
     a partially drained wall's Δt c dx (p_b − P) P."""
@@ -437,7 +443,7 @@ def forcing_work(P, p_old, phi, nx, ny, dx, dy, beta, bc_bottom, bc_top):
     i_lo = 1 if bc_bottom == BC_DRAINED else 0
     i_hi = ny - 1 if bc_top == BC_DRAINED else ny
     for i in range(i_lo, i_hi):
-        h = dy if (i > 0 and i < ny - 1) else 0.5 * dy
+        h = row_height(i, ny, dy)
         row = 0.0
         for k in range(i * nx, (i + 1) * nx):
             row += phi[k] * (P[k] - p_old[k]) * p_old[k]
@@ -507,8 +513,8 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
         if audit:
             clock[C_E_DARCY] += thickness * darcy_dissipation(Pf, tx, ty, nx, ny)
             clock[C_E_BOUNDARY] += thickness * boundary_work(
-                Pf, phf, ty, nx, ny, dx, dy, dt_f, beta, bcb, rparams[RP_PB_BOTTOM],
-                rparams[RP_COND_BOTTOM], bct, rparams[RP_PB_TOP], rparams[RP_COND_TOP],
+                Pf, ty, nx, ny, dx, dt_f, bcb, rparams[RP_PB_BOTTOM], rparams[RP_COND_BOTTOM],
+                bct, rparams[RP_PB_TOP], rparams[RP_COND_TOP],
             )  # fmt: skip
         floor = rparams[RP_CAVITATION]
         if floor == floor:  # the cavitation floor (NaN: off)

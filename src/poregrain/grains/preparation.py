@@ -204,6 +204,14 @@ def compact(
     }
 
 
+def _touching(state: GrainState, box: Box, contact: HertzMindlin) -> tuple[np.ndarray, np.ndarray]:
+    """(pairs (M, 2), normal force (M,) [N]) of the touching pairs of a layer at rest."""
+    from ..model import Model
+
+    pairs, fn, _ = Model(state, box, contact, ShearWalls(shear_velocity=0.0)).contact_forces()
+    return pairs, fn
+
+
 def remove_rattlers(
     state: GrainState, box: Box, contact: HertzMindlin, min_contacts: int = 1
 ) -> GrainState:
@@ -216,11 +224,7 @@ def remove_rattlers(
     stability count of a nearly frictionless disc in 2D (d + 1 contacts), the usual rattler
     definition of jammed packings, for a layer compacted with low friction.
     """
-    from ..model import Model
-
-    model = Model(state, box, contact, ShearWalls(shear_velocity=0.0))
-    pairs, fn, _ = model.contact_forces()
-    pairs = pairs[fn > 0]
+    pairs, _ = _touching(state, box, contact)
     keep = np.ones(state.n, dtype=bool)
     nf = state.n_free
     while True:
@@ -241,10 +245,7 @@ def grain_load(state: GrainState, box: Box, contact: HertzMindlin) -> np.ndarray
     its area, up to a constant), so a grain in a stress chain ranks high and a rattler
     (no contact) is zero.
     """
-    from ..model import Model
-
-    model = Model(state, box, contact, ShearWalls(shear_velocity=0.0))
-    pairs, fn, _ = model.contact_forces()
+    pairs, fn = _touching(state, box, contact)
     load = np.bincount(pairs[:, 0], weights=fn, minlength=state.n)
     load += np.bincount(pairs[:, 1], weights=fn, minlength=state.n)
     return load / state.radius
