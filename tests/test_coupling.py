@@ -87,10 +87,15 @@ def test_short_coupled_shear_runs(tmp_path, walls):
         assert ts["pressure_mean"][-1] < 0
 
 
-def _coupled_run(layer, parallel, use_team=True, substeps=1, threads=None, steps=2500):
+def _coupled_run(layer, parallel, use_team=True, substeps=1, threads=None, steps=2500,
+                 grain_force="central"):  # fmt: skip
     state, box, _ = layer
     fluid = pg.PoreFluid(
-        permeability_prefactor=4.6e-13, bottom=pg.Drained(), top=pg.Undrained(), substeps=substeps
+        permeability_prefactor=4.6e-13,
+        bottom=pg.Drained(),
+        top=pg.Undrained(),
+        substeps=substeps,
+        grain_force=grain_force,
     )
     model = pg.Model(
         state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid,
@@ -102,14 +107,14 @@ def _coupled_run(layer, parallel, use_team=True, substeps=1, threads=None, steps
 
 
 @needs_threads
-@pytest.mark.parametrize("substeps", [1, 3])
-def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps):
+@pytest.mark.parametrize("substeps, grain_force", [(1, "central"), (3, "central"), (1, "adjoint")])
+def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps, grain_force):
     """One parallel region per chunk of coupled steps (per-thread deposit copies, the grid
     solved by one thread while the others compute contacts) against the serial kernel:
     the same physics up to the order of the sums (differences at round-off, grown by the
     dynamics over 2500 steps)."""
-    serial = _coupled_run(layer36, False, substeps=substeps)
-    team = _coupled_run(layer36, True, substeps=substeps)
+    serial = _coupled_run(layer36, False, substeps=substeps, grain_force=grain_force)
+    team = _coupled_run(layer36, True, substeps=substeps, grain_force=grain_force)
     assert team.use_team and team.pairs.builds == serial.pairs.builds > 1
     P0, P1 = serial.fluid.field.pressure, team.fluid.field.pressure
     assert np.abs(P1 - P0).max() < 1e-6 * np.abs(P0).max()

@@ -18,8 +18,9 @@ import numpy as np
 from .fluid import layout as fl
 from .fluid.field import FluidField
 from .fluid.pore_fluid import AUTO_SUBSTEPS_PHASE, auto_substeps, fluid_frequency
+from .fluid.pressure import wall_forces
 from .fluid.step import refresh_gradient
-from .fluid.transfer import grain_fluid_force, wall_fluid_forces
+from .fluid.transfer import grain_fluid_force
 from .grains import parameters as gp
 
 
@@ -48,6 +49,7 @@ class CoupledFluid:
             s.n_bottom,
             model.wall[gp.W_Y_BOTTOM],
             model.wall[gp.W_Y_TOP],
+            model.box.thickness,
         )
         self._refresh_forces(model)  # held until the first solve (sub-steps)
 
@@ -162,7 +164,7 @@ class CoupledFluid:
         s = model.state
         f = self.field
         y0, y1 = float(model.wall[gp.W_Y_BOTTOM]), float(model.wall[gp.W_Y_TOP])
-        refresh_gradient(f.pressure, f.work, f.nx, f.ny, f.Lx, y0, y1)
+        refresh_gradient(f.pressure, f.work, f.iparams, f.Lx, y0, y1, model.box.thickness)
         model.ext[:] = 0.0
         model.wall[gp.W_FLUID_TOP] = 0.0
         model.wall[gp.W_FLUID_BOTTOM] = 0.0
@@ -173,8 +175,12 @@ class CoupledFluid:
         if f.iparams[fl.IP_MODE] == fl.MODE_COUPLED:
             gx = fl._node_block(f.work, 0, f.nx, f.ny)
             gy = fl._node_block(f.work, 1, f.nx, f.ny)
-            grain_fluid_force(model.ext, gx, gy, s.position, s.volume, s.n_free, f.Lx, y0, y1)
-            fb, ft = wall_fluid_forces(f.pressure, f.Lx, model.box.thickness)
+            adjoint = f.iparams[fl.IP_COUPLING] == fl.COUPLING_ADJOINT
+            grain_fluid_force(model.ext, gx, gy, s.position, s.volume, s.radius, s.n_free, f.Lx,
+                              y0, y1, adjoint)  # fmt: skip
+            uy = fl._velocity_blocks(f.work, f.nx, f.ny)[1]
+            fb, ft = wall_forces(f.pressure, gy.reshape(-1), uy, f.Lx, model.box.thickness,
+                                 adjoint)  # fmt: skip
             model.wall[gp.W_FLUID_TOP] = ft
             model.wall[gp.W_FLUID_BOTTOM] = fb
             f.clock[fl.C_FORCE_BOTTOM] = fb

@@ -110,15 +110,17 @@ def test_sheared_layer_audit_closes_and_converges(layer, fluid):
     assert abs(residual[1]) < abs(residual[0])
 
 
+@pytest.mark.parametrize("grain_force", ["central", "adjoint"])
 @pytest.mark.parametrize("drained", [True, False], ids=["drained", "undrained"])
-def test_coupled_audit_fluid_books_and_restart(layer, drained):
+def test_coupled_audit_fluid_books_and_restart(layer, drained, grain_force):
     """The fluid side on the sheared 12×12 layer: the compaction's p dV work goes into
     Darcy dissipation and stored energy (and the walls, undrained); the fluid solve's own
     residual is small; the coupling residual (the grid's ∇·u_s against the gathered
-    −V∇P/(1−Φ)) is stated, and the books restart bit for bit."""
+    −V∇P/(1−Φ)) is stated — the adjoint force closes it —, and the books restart bit for
+    bit."""
     state, box, _ = layer
     walls = {} if drained else {"bottom": pg.Undrained(), "top": pg.Undrained()}
-    pf = pg.PoreFluid(permeability_prefactor=4.6e-13, **walls)
+    pf = pg.PoreFluid(permeability_prefactor=4.6e-13, grain_force=grain_force, **walls)
     model = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
                      fluid=pf, energy_audit=True)  # fmt: skip
     dt = model.stable_dt()
@@ -130,8 +132,12 @@ def test_coupled_audit_fluid_books_and_restart(layer, drained):
     assert forcing > 0.0 and t["dissipation_darcy"] > 0.0
     # measured: fluid residual −4.9 % (drained), −1.5 % (undrained) of the forcing
     assert abs(t["energy_fluid_residual"]) < 0.1 * forcing
-    # measured: coupling residual +19 % (drained), +3 % (undrained) of the forcing
-    assert abs(t["energy_coupling_residual"]) < 0.25 * forcing
+    # measured: coupling residual +19 % (drained), +3 % (undrained) of the forcing; with
+    # the adjoint force −0.01 % and −0.03 % (criterion fixed before: ≤ 5 %)
+    if grain_force == "adjoint":
+        assert abs(t["energy_coupling_residual"]) < 0.01 * forcing
+    else:
+        assert abs(t["energy_coupling_residual"]) < 0.25 * forcing
     if not drained:
         assert t["energy_fluid"] > 0.5 * forcing and t["work_fluid_walls"] < 0.0
     again = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),

@@ -84,7 +84,7 @@ def time_fluid_step(n_free=1680, nx=12, ny=35, repeats=7, calls=2000, fluid=None
     clock = np.zeros(K.N_CLOCK)
     force = np.zeros_like(pos_a)
     fluid_init(P, phi, phi_prev, clock, work, ip, rp, pos_a, lay["radius"], lay["n_free"],
-               lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a)  # fmt: skip
+               lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a, lay["thickness"])  # fmt: skip
     fl = K.FluidArrays(P, phi, phi_prev, clock, work, ip, rp, pos_a.copy(),
                        np.zeros((2, len(pos_a), 2)), lay["thickness"])  # fmt: skip
     args = (fl, pos_a, pos_b, lay["vel"], lay["radius"], lay["volume"], lay["n_free"],

@@ -76,8 +76,8 @@ def _bc_code(bc, viscosity: float) -> tuple[int, float, float]:
 def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
     """Pack a `PoreFluid` into (iparams int64, rparams float64) for the kernels.
 
-    iparams: [nx, ny, bc_bottom, bc_top, forcing, mode, substeps, hold, use_floor, use_cap]
-    (codes ``kernels.BC_*``, ``FORCING_*``, ``MODE_*``; hold = 0).
+    iparams: [nx, ny, bc_bottom, bc_top, forcing, mode, substeps, hold, use_floor, use_cap,
+    coupling] (codes ``kernels.BC_*``, ``FORCING_*``, ``MODE_*``, ``COUPLING_*``; hold = 0).
     rparams: [β [1/Pa], η [Pa s], k_c [m²], k_floor [m²], k_cap [m²], P_b bottom [Pa],
     k_b/(ηδ) bottom [m/(Pa s)], P_b top [Pa], k_b/(ηδ) top [m/(Pa s)]], then the `PoreFluid`
     fields declared ``parameter(..., kernel=True)`` (``layout.KERNEL_FIELDS``; None → NaN).
@@ -100,6 +100,7 @@ def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.
     ip[K.IP_HOLD] = 0
     ip[K.IP_USE_FLOOR] = fluid.permeability_floor is not None
     ip[K.IP_USE_CAP] = fluid.permeability_cap is not None
+    ip[K.IP_COUPLING] = K.COUPLING_ADJOINT if fluid.grain_force == "adjoint" else K.COUPLING_CENTRAL
     rp[K.RP_BETA] = fluid.compressibility
     rp[K.RP_ETA] = fluid.viscosity
     rp[K.RP_KC] = fluid.permeability_prefactor
@@ -173,6 +174,7 @@ class FluidField:
             np.zeros((2, 0, 2)),
         )
         self._force = None
+        self.thickness = 1.0  #: h [m] of the adjoint force's face fields (`initialize`)
 
     @property
     def reference(self) -> np.ndarray:
@@ -250,9 +252,12 @@ class FluidField:
         out["energy_fluid_residual"] = float(stored - c[K.C_E_F0] - inflow + c[K.C_E_DARCY])
         return out
 
-    def initialize(self, position, radius, n_free, n_bottom, y_bottom=None, y_top=None):
+    def initialize(self, position, radius, n_free, n_bottom, y_bottom=None, y_top=None,
+                   thickness: float = 1.0):  # fmt: skip
         """Compute Φ from the grains and set Φ_prev = Φ (calls `kernels.fluid_init`); the
-        grain positions become the reference of the first sub-step interval."""
+        grain positions become the reference of the first sub-step interval. ``thickness``:
+        the out-of-plane thickness h [m] (scales the adjoint force's face fields)."""
+        self.thickness = float(thickness)
         self.reference = np.array(position, dtype=np.float64, order="C", copy=True)
         self.held = np.zeros((2, len(self.reference), 2))
         if y_bottom is not None:
@@ -274,6 +279,7 @@ class FluidField:
             self.Lx,
             self.y_bottom,
             self.y_top,
+            self.thickness,
         )
 
     def step(
@@ -342,7 +348,13 @@ class FluidField:
         """Hold the current P fixed (True) or solve Eq. 15 again (False)."""
         self.iparams[K.IP_HOLD] = 1 if hold else 0
         refresh_gradient(
-            self.pressure, self.work, self.nx, self.ny, self.Lx, self.y_bottom, self.y_top
+            self.pressure,
+            self.work,
+            self.iparams,
+            self.Lx,
+            self.y_bottom,
+            self.y_top,
+            self.thickness,
         )
 
     def release_pressure(self):
@@ -394,6 +406,9 @@ class FluidField:
             state["blocks"] = np.stack(
                 [old[K.N_CLOCK + k * n : K.N_CLOCK + (k + 1) * n] for k in old_blocks]
             )
+        ip = np.asarray(state["iparams"])
+        if ip.size < K.N_IPARAMS:  # (written before the adjoint force: the central force)
+            state["iparams"] = np.concatenate([ip, np.zeros(K.N_IPARAMS - ip.size, ip.dtype)])
         clock = np.asarray(state["clock"])
         if clock.size < K.N_CLOCK:  # (written before the audit's slots: audit off)
             state["clock"] = np.concatenate([clock, np.zeros(K.N_CLOCK - clock.size)])
@@ -458,7 +473,7 @@ def prescribed_motion(
     radius = np.ascontiguousarray(radius, dtype=np.float64)
     volume = np.ascontiguousarray(volume, dtype=np.float64)
     pos, vel, yt = motion(0.0)
-    field.initialize(pos, radius, n_free, n_bottom, yb, yt)
+    field.initialize(pos, radius, n_free, n_bottom, yb, yt, thickness)
     out = {k: np.zeros(n_steps) for k in ("time", "pressure_mean", "pressure_min",
                                            "pressure_max", "porosity_mean")}  # fmt: skip
     force = np.zeros((len(radius), 2))

@@ -9,7 +9,9 @@
   clock, solve count, the walls' fluid forces at the last solve and their change per step).
 - ``work`` (float64, `work_size`): node blocks (each ``ny·nx``, row-major, node ``(i, j)`` at
   ``i·nx + j``), line blocks and the staggered velocity sums. Blocks ``B_GX``, ``B_GY`` (the
-  cached ∇P/(1−Φ)), ``B_SOLID`` (the free grains' solid fraction of the last solve) and
+  cached ∇P/(1−Φ) on the nodes [Pa/m]; with the adjoint force, ``IP_COUPLING =
+  COUPLING_ADJOINT``, the face fields of `poregrain.fluid.pressure.face_gradient_field`
+  [Pa]), ``B_SOLID`` (the free grains' solid fraction of the last solve) and
   ``B_VAPOUR`` (the cavitation floor's vapour) are state and checkpointed (`STATE_BLOCKS`);
   the rest is scratch of one solve.
 """
@@ -49,7 +51,8 @@ IP_SUBSTEPS = 6
 IP_HOLD = 7
 IP_USE_FLOOR = 8
 IP_USE_CAP = 9
-N_IPARAMS = 10
+IP_COUPLING = 10  # the grains' fluid force: COUPLING_CENTRAL or COUPLING_ADJOINT
+N_IPARAMS = 11
 
 # --- rparams layout [SI] --------------------------------------------------------------------
 RP_BETA = 0  # compressibility β [1/Pa]
@@ -71,6 +74,8 @@ FORCING_POROSITY_RATE = 0
 FORCING_VELOCITY_DIVERGENCE = 1
 MODE_COUPLED = 0
 MODE_PRESCRIBED = 1
+COUPLING_CENTRAL = 0  # −V ∇P/(1−Φ), central differences on the nodes (Eq. 8)
+COUPLING_ADJOINT = 1  # the adjoint of the staggered ∇·u_s (energy-consistent)
 
 #: `PoreFluid` fields packed after the fixed ``RP_*`` slots (``parameter(..., kernel=True)``)
 KERNEL_FIELDS = tuple(f.name for f in fields_of(PoreFluid) if f.kernel)
@@ -169,5 +174,8 @@ def _velocity_blocks(work, nx, ny):
 
 @njit(inline="always")
 def needs_velocity(iparams):
-    """True when a solve needs the staggered solid velocity (Eq. 15 forcing, not held)."""
+    """True when a solve needs the staggered solid velocity sums: the Eq. 15 forcing (not
+    held), or the adjoint force, which reads the sums' weights."""
+    if iparams[IP_COUPLING] == COUPLING_ADJOINT:
+        return True
     return iparams[IP_HOLD] == 0 and iparams[IP_FORCING] == FORCING_VELOCITY_DIVERGENCE

@@ -28,6 +28,7 @@ from poregrain.parameters import parameter, validate_parameters
 
 FORCINGS = ("porosity_rate", "velocity_divergence")
 MODES = ("coupled", "prescribed")
+GRAIN_FORCES = ("central", "adjoint")
 
 #: Automatic sub-stepping (``substeps = 0``): the largest k with k·ω_f·Δt <= this phase,
 #: ω_f = 1/(h √(ρ_s β Φ(1−Φ))) the grid-scale frequency of grains on the fluid's spring
@@ -101,6 +102,9 @@ class PoreFluid:
             measured: a loose undrained layer that dilates yet pressurizes).
         mode: ``"coupled"`` (two-way, default) or ``"prescribed"`` (infinitely stiff
             grains: the fluid responds to the grain motion, no force back; Goren et al. 2010).
+        grain_force: ``"central"`` (default: Eq. 8, −V ∇P/(1−Φ) from central differences
+            on the nodes) or ``"adjoint"`` (the transpose of the staggered ∇·u_s deposit:
+            the force's work equals the forcing's p dV work; docs/physics.md).
         substeps: solve the fluid every ``substeps`` grain steps [-]; default 1 = every step
             (the paper's scheme, the one the convergence study supports: docs/physics.md);
             0 = automatic (coupled mode: `auto_substeps` from the fluid's stiffness and the
@@ -170,6 +174,15 @@ class PoreFluid:
         minimum=0,
         note="0 = automatic from the fluid's stiffness and dt, at most 8",
     )
+    grain_force: str = parameter(
+        "central",
+        doc="the fluid force on the grains: central = -V grad P/(1-Phi) from central "
+        "differences on the nodes, interpolated to the grain (Eq. 8, the paper's); adjoint = "
+        "the transpose of the staggered grad.u_s deposit, so the force's work on the grains "
+        "and walls equals the p dV work of the Eq. 15 forcing (energy-consistent coupling; "
+        "needs forcing = velocity_divergence: docs/physics.md, 'The adjoint force')",
+        choices=GRAIN_FORCES,
+    )
     cavitation_pressure: float | None = parameter(
         None,
         unit="Pa",
@@ -194,6 +207,13 @@ class PoreFluid:
                     f"fluid.{name}",
                     bc,
                 )
+        if self.grain_force == "adjoint" and self.forcing != "velocity_divergence":
+            raise ConfigError(
+                f"fluid.grain_force = 'adjoint' needs fluid.forcing = 'velocity_divergence' "
+                f"(it is the adjoint of the Eq. 15 divergence), not {self.forcing!r}",
+                "fluid.grain_force",
+                self.grain_force,
+            )
         if (
             self.permeability_floor is not None
             and self.permeability_cap is not None

@@ -35,10 +35,12 @@ from .layout import (
     C_N_SOLVES,
     C_RATE_BOTTOM,
     C_RATE_TOP,
+    COUPLING_ADJOINT,
     FASTMATH,
     FORCING_POROSITY_RATE,
     IP_BC_BOTTOM,
     IP_BC_TOP,
+    IP_COUPLING,
     IP_FORCING,
     IP_HOLD,
     IP_MODE,
@@ -369,6 +371,56 @@ def gradient_field(gx, gy, P, solid_free, nx, ny, inv_dx, inv_dy):
         gx[k] = (P[o] - P[k - 1]) * hx / solid_free[k]
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def face_gradient_field(gx, gy, P, ux, uy, nx, ny, dx, dy, thickness):
+    """The adjoint force's face fields [Pa] (flat, ny·nx), from P and the weights W_f = Σ s A
+    of the staggered deposit (the odd entries of ``ux``, ``uy`` after
+    `staggered_divergence`, mirror weights folded in): ``G_f = h V_f ∂P_f / W_f``, 0 where no
+    grain reaches the face.
+
+    x faces (i, j + 1/2): ``gx[i·nx + j]``, ∂P = (P_{i,j+1} − P_{i,j})/dx, V_f = dx·h_i (h_i
+    the row's height, dy/2 on the wall rows). y faces (i + 1/2, j), i = 0 … ny − 2:
+    ``gy[i·nx + j]``, ∂P = (P_{i+1,j} − P_{i,j})/dy, V_f = dx·dy; row ny − 1 of ``gy`` is 0.
+    ``h`` = ``thickness`` [m]. With these, the grains' power −Σ_p F_p·u_p and the walls'
+    equal the p dV power Σ_n V_n P_n ∇·u_s of the Eq. 15 forcing term by term (summation by
+    parts of `staggered_divergence`; `gather_range`, `wall_forces`).
+    """
+    for i in range(ny):
+        o = i * nx
+        h = thickness * row_height(i, ny, dy)
+        for j in range(nx):
+            jp = j + 1 if j < nx - 1 else 0
+            w = ux[2 * (o + j) + 1]
+            gx[o + j] = h * (P[o + jp] - P[o + j]) / w if w > 0.0 else 0.0
+    hx = thickness * dx
+    for i in range(ny - 1):
+        o = i * nx
+        for j in range(nx):
+            w = uy[2 * (o + nx + j) + 1]  # padded row i + 1
+            gy[o + j] = hx * (P[o + nx + j] - P[o + j]) / w if w > 0.0 else 0.0
+    o = (ny - 1) * nx
+    for j in range(nx):
+        gy[o + j] = 0.0
+
+
+@njit(cache=True)
+def wall_forces(P, gy, uy, Lx, thickness, adjoint):
+    """Fluid forces on the two walls along +y [N] (``P`` (ny, nx)): `wall_fluid_forces` (the
+    pressure on the wall rows) and, for the adjoint force, the mirror images' share: the
+    deposit weight W_out beyond a wall line enters its first face row with 2 v_wall, so the
+    wall also takes −2 W_out G_f of that face (``gy``, ``uy`` flat, as in
+    `face_gradient_field`)."""
+    fb, ft = wall_fluid_forces(P, Lx, thickness)
+    if adjoint:
+        ny, nx = P.shape
+        top = 2 * ny * nx  # padded row ny
+        o = (ny - 2) * nx
+        for j in range(nx):
+            fb -= 2.0 * uy[2 * j + 1] * gy[j]
+            ft -= 2.0 * uy[top + 2 * j + 1] * gy[o + j]
+    return fb, ft
+
+
 @njit(inline="always")
 def row_height(i, ny, dy):
     """Height of node row i's control volume [m]: dy inside, dy/2 on the wall rows."""
@@ -525,12 +577,18 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
                 clock[C_E_CAVITATION] += e_after - e_before
     if audit:
         clock[C_E_LAST] = stored_energy(Pf, phf, nx, ny, dx, dy, beta, thickness)
-    gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny), Pf, solid,
-                   nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom))  # fmt: skip
+    adjoint = iparams[IP_COUPLING] == COUPLING_ADJOINT
+    gx = _flat_block(work, B_GX, nx, ny)
+    gy = _flat_block(work, B_GY, nx, ny)
+    if adjoint:
+        ux, uy = _velocity_blocks(work, nx, ny)
+        face_gradient_field(gx, gy, Pf, ux, uy, nx, ny, dx, dy, thickness)
+    else:
+        gradient_field(gx, gy, Pf, solid, nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom))
     fb = 0.0
     ft = 0.0
     if iparams[IP_MODE] != MODE_PRESCRIBED:
-        fb, ft = wall_fluid_forces(P, Lx, thickness)
+        fb, ft = wall_forces(P, gy, _velocity_blocks(work, nx, ny)[1], Lx, thickness, adjoint)
         if audit:
             clock[C_E_WALLS] += (fb * v_bottom + ft * v_top) * dt_f
     substeps = iparams[IP_SUBSTEPS]

@@ -9,6 +9,7 @@ from .layout import (
     B_GX,
     B_GY,
     B_SOLID,
+    B_TX,
     BC_DRAINED,
     C_COUNTER,
     C_ELAPSED,
@@ -17,8 +18,10 @@ from .layout import (
     C_MEAN_DPHIDT,
     C_RATE_BOTTOM,
     C_RATE_TOP,
+    COUPLING_ADJOINT,
     IP_BC_BOTTOM,
     IP_BC_TOP,
+    IP_COUPLING,
     IP_HOLD,
     IP_MODE,
     IP_NX,
@@ -33,7 +36,7 @@ from .layout import (
     _velocity_blocks,
     needs_velocity,
 )
-from .pressure import fluid_grid, gradient_field
+from .pressure import face_gradient_field, fluid_grid, gradient_field, staggered_divergence
 from .transfer import compute_porosity, deposit_grains, extrapolate_range, gather_forces, rate_range
 
 
@@ -59,20 +62,43 @@ def wall_forces_between(clock):
 
 
 @njit(cache=True)
-def refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top):
-    """Recompute the cached g = ∇P/(1−Φ) from P (with the solid fraction of the last solve)."""
-    gradient_field(_flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
-                   P.reshape(nx * ny), _flat_block(work, B_SOLID, nx, ny), nx, ny, nx / Lx,
-                   (ny - 1) / (y_top - y_bottom))  # fmt: skip
+def refresh_gradient(P, work, iparams, Lx, y_bottom, y_top, thickness):
+    """Recompute the cached force fields from P: g = ∇P/(1−Φ) on the nodes with the solid
+    fraction of the last solve, or (adjoint force) the face fields with the deposit weights of
+    the last solve (`face_gradient_field`)."""
+    nx = iparams[IP_NX]
+    ny = iparams[IP_NY]
+    gx = _flat_block(work, B_GX, nx, ny)
+    gy = _flat_block(work, B_GY, nx, ny)
+    if iparams[IP_COUPLING] == COUPLING_ADJOINT:
+        ux, uy = _velocity_blocks(work, nx, ny)
+        face_gradient_field(gx, gy, P.reshape(nx * ny), ux, uy, nx, ny, Lx / nx,
+                            (y_top - y_bottom) / (ny - 1), thickness)  # fmt: skip
+    else:
+        gradient_field(gx, gy, P.reshape(nx * ny), _flat_block(work, B_SOLID, nx, ny), nx, ny,
+                       nx / Lx, (ny - 1) / (y_top - y_bottom))  # fmt: skip
 
 
 @njit(cache=True)
 def fluid_init(P, phi, phi_prev, clock, work, iparams, rparams, pos, radius, n_free, n_bottom,
-               Lx, y_bottom, y_top):  # fmt: skip
+               Lx, y_bottom, y_top, thickness):  # fmt: skip
     """Prepare a fluid run: Φ from the grains, ``phi_prev = phi`` (no spurious first forcing),
-    sub-step clock reset, cached ∇P/(1−Φ) from the current P. P itself is left as it is."""
+    sub-step clock reset, the cached force fields from the current P (`refresh_gradient`;
+    the adjoint force first deposits the grains for the faces' weights). P itself is left as
+    it is. ``thickness``: the out-of-plane thickness h [m]."""
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
+    if iparams[IP_COUPLING] == COUPLING_ADJOINT:
+        # the deposit's weights, for the faces (the velocity sums are not read)
+        line = _line_block(work, nx, ny)
+        m = max(nx, ny)
+        ux, uy = _velocity_blocks(work, nx, ny)
+        deposit_grains(_flat_block(work, B_SOLID, nx, ny), line[0:nx], line[m : m + nx], ux, uy,
+                       pos, pos, pos, radius, n_free, n_bottom, nx, ny, nx / Lx,
+                       (ny - 1) / (y_top - y_bottom), y_bottom, True, False, 0.0,
+                       Lx)  # fmt: skip
+        staggered_divergence(_flat_block(work, B_TX, nx, ny), ux, uy, 0.0, 0.0, nx, ny, Lx / nx,
+                             (y_top - y_bottom) / (ny - 1))  # fmt: skip
     compute_porosity(
         phi, _node_block(work, B_SOLID, nx, ny), pos, radius, n_free, n_bottom, Lx, y_bottom,
         y_top,
@@ -85,7 +111,7 @@ def fluid_init(P, phi, phi_prev, clock, work, iparams, rparams, pos, radius, n_f
         P[0, :] = rparams[RP_PB_BOTTOM]
     if iparams[IP_BC_TOP] == BC_DRAINED and iparams[IP_HOLD] == 0:
         P[ny - 1, :] = rparams[RP_PB_TOP]
-    refresh_gradient(P, work, nx, ny, Lx, y_bottom, y_top)
+    refresh_gradient(P, work, iparams, Lx, y_bottom, y_top, thickness)
 
 
 @njit(cache=True)
@@ -146,7 +172,8 @@ def fluid_step(fl, pos, vel, radius, volume, n_free, n_bottom, Lx, y_bottom, y_t
         force_out[:, :] = 0.0
     else:
         gather_forces(force_out, _flat_block(work, B_GX, nx, ny), _flat_block(work, B_GY, nx, ny),
-                      pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom)  # fmt: skip
+                      pos, volume, radius, n_free, nx, ny, inv_dx, inv_dy, y_bottom,
+                      iparams[IP_COUPLING] == COUPLING_ADJOINT)  # fmt: skip
         if substeps > 1:
             rate_range(0, n_free, force_out, fl.held, 1.0 / substeps)
     return fb, ft

@@ -286,9 +286,22 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
 
 
 @njit(inline="always")
-def gather_range(lo, hi, force_out, gx, gy, pos, volume, nx, ny, inv_dx, inv_dy, y_bottom):
-    """``force_out[p] = −V_p g(x_p)`` for free grains ``lo:hi`` (Eq. 8 with the Eq. 19
-    weights; ``gx``, ``gy`` the flat ∇P/(1−Φ) node fields)."""
+def gather_range(lo, hi, force_out, gx, gy, pos, volume, radius, nx, ny, inv_dx, inv_dy,
+                 y_bottom, adjoint):  # fmt: skip
+    """The fluid force on free grains ``lo:hi`` [N] from the cached fields ``gx``, ``gy``.
+
+    Central (``adjoint`` False): ``force_out[p] = −V_p g(x_p)``, Eq. 8 with the Eq. 19
+    weights, ``gx``, ``gy`` the flat ∇P/(1−Φ) node fields [Pa/m].
+
+    Adjoint: the transpose of the staggered solid-velocity deposit (`deposit_range`): each
+    face's field of `poregrain.fluid.pressure.face_gradient_field` [Pa] times the grain's
+    area and its weight on the face (the deposit's stencils; weight folded across a wall
+    line counts with the mirror image's sign), ``force_out[p] = −π r_p² Σ_f w_fp G_f``.
+    """
+    if adjoint:
+        _gather_adjoint(lo, hi, force_out, gx, gy, pos, radius, nx, ny, inv_dx, inv_dy,
+                        y_bottom)  # fmt: skip
+        return
     for p in range(lo, hi):
         k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], pos[p, 1], nx, ny, inv_dx, inv_dy,
                                                 y_bottom)  # fmt: skip
@@ -303,25 +316,81 @@ def gather_range(lo, hi, force_out, gx, gy, pos, volume, nx, ny, inv_dx, inv_dy,
         force_out[p, 1] = -v * fy
 
 
+@njit(inline="always")
+def _gather_adjoint(lo, hi, force_out, gx, gy, pos, radius, nx, ny, inv_dx, inv_dy, y_bottom):
+    """The adjoint branch of `gather_range` (stencils exactly as `deposit_range`'s)."""
+    top = ny - 1.0
+    for p in range(lo, hi):
+        a = np.pi * radius[p] * radius[p]
+        fy = (pos[p, 1] - y_bottom) * inv_dy
+        fy = 0.0 if fy < 0.0 else fy
+        fy = top if fy > top else fy
+        fx = pos[p, 0] * inv_dx
+        j0, j1, wx = _x_stencil(fx, nx)
+        i0 = int(fy)
+        i0 = ny - 2 if i0 > ny - 2 else i0
+        i0 = 0 if i0 < 0 else i0  # NaN
+        wy = fy - i0
+        # x faces (i, j + 1/2): the shifted x stencil on the node rows i0, i0 + 1
+        s0, s1, ws = _x_stencil(fx - 0.5, nx)
+        o = i0 * nx
+        c = gx[o + s0] + ws * (gx[o + s1] - gx[o + s0])
+        o += nx
+        d = gx[o + s0] + ws * (gx[o + s1] - gx[o + s0])
+        force_out[p, 0] = -a * (c + wy * (d - c))
+        # y faces (i + 1/2, j): padded rows r0, r0 + 1 (r = i + 1); face r is gy row r − 1;
+        # padded rows 0 and ny lie beyond the wall lines, folded onto rows 1 and ny − 1
+        fys = fy + 0.5
+        r0 = int(fys)
+        r0 = ny - 1 if r0 > ny - 1 else r0
+        r0 = 0 if r0 < 0 else r0  # NaN
+        wys = fys - r0
+        w0 = 1.0 - wys
+        w1 = wys
+        if r0 == 0:  # the mirror image of the part below the bottom line: face row 1
+            w0 = -w0
+            r0 = 1
+            o = 0
+            c = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
+            force_out[p, 1] = -a * (w0 + w1) * c
+            continue
+        if r0 == ny - 1:  # the part above the top line: its mirror image on face row ny − 1
+            w1 = -w1
+            o = (ny - 2) * nx
+            c = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
+            force_out[p, 1] = -a * (w0 + w1) * c
+            continue
+        o = (r0 - 1) * nx
+        c = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
+        o += nx
+        d = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
+        force_out[p, 1] = -a * (w0 * c + w1 * d)
+
+
 @njit(cache=True, fastmath=FASTMATH)
-def gather_forces(force_out, gx, gy, pos, volume, n_free, nx, ny, inv_dx, inv_dy, y_bottom):
+def gather_forces(force_out, gx, gy, pos, volume, radius, n_free, nx, ny, inv_dx, inv_dy,
+                  y_bottom, adjoint):  # fmt: skip
     """Flat-grid (ny·nx ``gx``, ``gy``) form of `grain_fluid_force`."""
-    gather_range(0, n_free, force_out, gx, gy, pos, volume, nx, ny, inv_dx, inv_dy, y_bottom)
+    gather_range(0, n_free, force_out, gx, gy, pos, volume, radius, nx, ny, inv_dx, inv_dy,
+                 y_bottom, adjoint)  # fmt: skip
     for p in range(n_free, force_out.shape[0]):
         force_out[p, 0] = 0.0
         force_out[p, 1] = 0.0
 
 
 @njit(cache=True)
-def grain_fluid_force(force_out, gx, gy, pos, volume, n_free, Lx, y_bottom, y_top):
-    """Fluid force on each free grain [N], Eq. 8: ``F_i = −V_i ∇P/(1−Φ)`` at the grain.
+def grain_fluid_force(force_out, gx, gy, pos, volume, radius, n_free, Lx, y_bottom, y_top,
+                      adjoint=False):  # fmt: skip
+    """Fluid force on each free grain [N], Eq. 8: ``F_i = −V_i ∇P/(1−Φ)`` at the grain
+    (``adjoint``: the adjoint force of `gather_range` from the face fields).
 
-    ``gx``, ``gy``: (ny, nx) ∇P/(1−Φ) [Pa/m]. ``force_out`` (N, 2) is overwritten; wall grains
-    (p >= n_free) get zero.
+    ``gx``, ``gy``: (ny, nx) ∇P/(1−Φ) [Pa/m] (adjoint: the face fields [Pa]). ``force_out``
+    (N, 2) is overwritten; wall grains (p >= n_free) get zero.
     """
     ny, nx = gx.shape
-    gather_forces(force_out, gx.reshape(nx * ny), gy.reshape(nx * ny), pos, volume, n_free, nx,
-                  ny, nx / Lx, (ny - 1) / (y_top - y_bottom), y_bottom)  # fmt: skip
+    gather_forces(force_out, gx.reshape(nx * ny), gy.reshape(nx * ny), pos, volume, radius,
+                  n_free, nx, ny, nx / Lx, (ny - 1) / (y_top - y_bottom), y_bottom,
+                  adjoint)  # fmt: skip
 
 
 @njit(cache=True)

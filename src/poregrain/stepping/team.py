@@ -30,6 +30,8 @@ from poregrain.fluid.layout import (
     B_SOLID,
     C_COUNTER,
     C_ELAPSED,
+    COUPLING_ADJOINT,
+    IP_COUPLING,
     IP_MODE,
     IP_NX,
     IP_NY,
@@ -272,8 +274,9 @@ def gather_block(g0, g1, g, fl, length, y_bottom, y_top):
     ext = g.ext
     if fl.fip[IP_MODE] != MODE_PRESCRIBED:
         gather_range(g0, g1, ext, _flat_block(fl.work, B_GX, nx, ny),
-                     _flat_block(fl.work, B_GY, nx, ny), g.pos, g.volume, nx, ny, nx / length,
-                     (ny - 1) / (y_top - y_bottom), y_bottom)  # fmt: skip
+                     _flat_block(fl.work, B_GY, nx, ny), g.pos, g.volume, g.radius, nx, ny,
+                     nx / length, (ny - 1) / (y_top - y_bottom), y_bottom,
+                     fl.fip[IP_COUPLING] == COUPLING_ADJOINT)  # fmt: skip
         if substeps > 1:
             rate_range(g0, g1, ext, fl.held, 1.0 / substeps)
     else:
@@ -404,9 +407,10 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
                     nx = fl.fip[IP_NX]
                     ny = fl.fip[IP_NY]
                     gather_forces(g.ext, _flat_block(fl.work, B_GX, nx, ny),
-                                  _flat_block(fl.work, B_GY, nx, ny), pos, g.volume, n_free, nx,
-                                  ny, nx / length, (ny - 1) / (y_top - wall[W_Y_BOTTOM]),
-                                  wall[W_Y_BOTTOM])  # fmt: skip
+                                  _flat_block(fl.work, B_GY, nx, ny), pos, g.volume, g.radius,
+                                  n_free, nx, ny, nx / length,
+                                  (ny - 1) / (y_top - wall[W_Y_BOTTOM]), wall[W_Y_BOTTOM],
+                                  fl.fip[IP_COUPLING] == COUPLING_ADJOINT)  # fmt: skip
                     if substeps > 1:
                         rate_range(0, n_free, g.ext, fl.held, 1.0 / substeps)
                 else:
