@@ -292,3 +292,29 @@ def test_state_is_named_and_old_checkpoint_layout_is_converted():
         results.append(r.get_state())
     for key in ("position", "velocity", "fluid_pressure", "fluid_clock", "ext"):
         assert np.array_equal(results[0][key], results[1][key]), key
+
+
+def test_state_written_before_the_adjoint_force_restores_as_central():
+    """A checkpoint written before ``fluid.grain_force`` (10 iparams) restores, and its
+    continuation is that of the central force."""
+    import reference_kernels as K
+
+    import poregrain as pg
+
+    state, box, _ = pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    fluid = pg.PoreFluid(permeability_prefactor=4.6e-13)
+    m = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid)
+    dt = m.stable_dt()
+    m.advance(100, dt)
+    saved = m.get_state()
+    assert saved["fluid_iparams"].size == K.N_IPARAMS
+    old = dict(saved, fluid_iparams=saved["fluid_iparams"][: K.IP_COUPLING])
+    results = []
+    for st in (saved, old):
+        r = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid)
+        r.set_state(st)
+        assert r.fluid.field.iparams[K.IP_COUPLING] == K.COUPLING_CENTRAL
+        r.advance(100, dt)
+        results.append(r.get_state())
+    for key in ("position", "velocity", "fluid_pressure"):
+        assert np.array_equal(results[0][key], results[1][key]), key
