@@ -10,7 +10,11 @@ work on the grains, the contacts' dissipation (damping + sliding) and the closur
 check); the fluid side: the compaction's p dV work on the fluid and its Darcy dissipation
 over the walls' work, the fluid solve's residual and the coupling residual over the p dV
 work. Each scheme gets mean ± standard error over its packings and, paired by seed, the
-differences of the residual and of the coupling residual from k = 1.
+differences of the residual and of the coupling residual from the reference scheme: the
+first value of the varied key (``--factor``, default ``fluid.substeps``) in the sweep's
+``sweep.toml`` (k = 1). Another factor, e.g. the grain force::
+
+    .venv/bin/python studies/energy/table.py runs/conv/d12_grain_force --factor fluid.grain_force
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import argparse
 import json
 import math
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +41,25 @@ TERMS = (
 NAN = math.nan
 
 
-def _run(folder: Path) -> dict | None:
+def _value(cfg: dict, key: str):
+    for part in key.split("."):
+        cfg = cfg[part]
+    return cfg
+
+
+def _order(folders: list[Path], factor: str, values) -> list:
+    """The factor's values in the order of the sweep file's ``[vary]`` list (else sorted)."""
+    for f in folders:
+        try:
+            listed = tomllib.loads((f / "sweep.toml").read_text()).get("vary", {}).get(factor)
+        except (OSError, ValueError):
+            listed = None
+        if listed:
+            return [v for v in listed if v in values] + sorted(set(values) - set(listed))
+    return sorted(values)
+
+
+def _run(folder: Path, factor: str = "fluid.substeps") -> dict | None:
     try:
         s = json.loads((folder / "summary.json").read_text())
     except (OSError, ValueError):
@@ -47,7 +70,7 @@ def _run(folder: Path) -> dict | None:
     w = a["work_walls"]
     cfg = s["config"]
     return {
-        "substeps": cfg["fluid"]["substeps"],
+        "scheme": _value(cfg, factor),
         "seed": cfg["run"]["seed"],
         "residual": a["energy_residual"] / w,
         "fluid": a["work_fluid"] / w,
@@ -69,13 +92,15 @@ def _mse(values) -> tuple[float, float, int]:
     return float(v.mean()), se, int(v.size)
 
 
-def table(folders: list[Path]) -> dict:
-    runs = [r for f in folders for d in sorted(f.iterdir()) if d.is_dir() and (r := _run(d))]
-    schemes = sorted({r["substeps"] for r in runs})
-    ref = {r["seed"]: r for r in runs if r["substeps"] == schemes[0]}
-    out = {"runs": runs, "cells": {}}
+def table(folders: list[Path], factor: str = "fluid.substeps") -> dict:
+    runs = [
+        r for f in folders for d in sorted(f.iterdir()) if d.is_dir() and (r := _run(d, factor))
+    ]
+    schemes = _order(folders, factor, {r["scheme"] for r in runs})
+    ref = {r["seed"]: r for r in runs if r["scheme"] == schemes[0]}
+    out = {"factor": factor, "runs": runs, "cells": {}}
     for k in schemes:
-        rows = [r for r in runs if r["substeps"] == k]
+        rows = [r for r in runs if r["scheme"] == k]
         cell = {name: _mse(r[name] for r in rows) for name, _ in TERMS}
         for name in ("residual", "coupling"):
             diffs = [r[name] - ref[r["seed"]][name] for r in rows if r["seed"] in ref]
@@ -86,11 +111,13 @@ def table(folders: list[Path]) -> dict:
 
 def markdown(data: dict) -> str:
     cells = data["cells"]
-    head = "| measure | " + " | ".join(f"substeps = {k}" for k in cells) + " |"
+    short = data.get("factor", "fluid.substeps").split(".")[-1]
+    ref = next(iter(cells), "?")
+    head = "| measure | " + " | ".join(f"{short} = {k}" for k in cells) + " |"
     lines = [head, "|---|" + "---|" * len(cells)]
     paired = (
-        ("residual_paired", "residual − residual(k = 1), paired"),
-        ("coupling_paired", "coupling residual − its k = 1 value, paired"),
+        ("residual_paired", f"residual − its {short} = {ref} value, paired"),
+        ("coupling_paired", f"coupling residual − its {short} = {ref} value, paired"),
     )
     for name, label in (*TERMS, *paired):
         parts = []
@@ -106,8 +133,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("folders", nargs="+", type=Path)
     p.add_argument("--json", type=Path)
     p.add_argument("--markdown", type=Path)
+    p.add_argument("--factor", default="fluid.substeps", help="the varied configuration key")
     args = p.parse_args(argv)
-    data = table(args.folders)
+    data = table(args.folders, args.factor)
     text = markdown(data)
     print(text)
     if args.json:
