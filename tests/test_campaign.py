@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from poregrain import campaign
@@ -280,11 +281,23 @@ def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None
         presets=["D3", "D9"],
         overrides=TINY,
         log=_quiet,
+        publish=tmp_path / "part",
     )
     assert (out / "figures" / "campaign_fig8.png").exists()
     report = Path(result["report"]).read_text()
     assert "campaign_fig8.png" in report
     assert "D9/figures/analysis_window_scan.png" in report
+    # a published part keeps each preset's Fig. 8 curves, and a combined report draws Fig. 8
+    from poregrain.campaign.publish import combine_published, read_series
+
+    series = read_series(tmp_path / "part" / "series" / "D9.npz")
+    assert set(series) == {"time", "porosity", "porosity_rate", "pressure_mean", "friction",
+                           "rate_source"}  # fmt: skip
+    assert series["rate_source"].startswith("window")
+    assert series["time"].size <= 4000 and np.all(np.diff(series["time"]) > 0)
+    path = combine_published([tmp_path / "part"], tmp_path / "all")
+    assert (tmp_path / "all" / "figures" / "campaign_fig8.png").exists()
+    assert "](figures/campaign_fig8.png)" in path.read_text()
 
 
 def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:

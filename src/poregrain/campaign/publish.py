@@ -6,12 +6,15 @@ to keep. So a campaign is run in parts, and each part is *published*:
 :func:`publish_campaign` copies from a campaign folder what is small and enough to judge the
 claims again — ``report.md``, ``campaign.json``, every finished run's analysis with the
 summary fields the report uses (``analyses/<preset>_r<i>.json``) and the figures the report
-links, flattened into ``figures/`` — into a folder meant for the repository (e.g.
-``docs/ensemble/2026-12-17``).
+links, flattened into ``figures/``, and for the first realisation of each preset the curves
+of a Fig. 8 panel (``series/<preset>_r<i>.npz``: Φ̄, the windowed dΦ̄/dt, P̄, μ_a, as means
+of blocks of rows, at most `SERIES_POINTS`, :func:`poregrain.plot.campaign.fig8_series`) — into a folder meant for
+the repository (e.g. ``docs/ensemble/2026-12-17``).
 
 :func:`combine_published` then judges the claims once over all runs of several published
 folders (:func:`poregrain.analysis.claims.evaluate_claims`, the same rule as one campaign)
-and writes one ``report.md`` and ``claims.json``. A published folder written before
+and writes one ``report.md`` and ``claims.json``, with the Fig. 18 slopes of every drained
+run and, once the parts hold D3 and D9 series, Fig. 8. A published folder written before
 analyses were published (it has ``campaign.json`` but no ``analyses/``) contributes its
 judged claim rows as they were: a claim none of whose runs has an analysis is carried over
 from the folder that judged it, and the report says so.
@@ -30,15 +33,31 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from poregrain.analysis.claims import evaluate_claims
 from poregrain.campaign.legs import now
 from poregrain.errors import ConfigError
 from poregrain.json_data import write_json
 
-__all__ = ["ANALYSES", "combine_published", "publish_campaign", "trim_analysis", "verdict"]
+__all__ = [
+    "ANALYSES",
+    "SERIES",
+    "combine_published",
+    "publish_campaign",
+    "read_series",
+    "trim_analysis",
+    "verdict",
+]
 
 #: folder of a published campaign holding one JSON per run
 ANALYSES = "analyses"
+
+#: folder of a published campaign holding the Fig. 8 curves of each preset's first run
+SERIES = "series"
+
+#: rows kept of a published run's curves (means of blocks of output rows)
+SERIES_POINTS = 4000
 
 #: per-run figures a published folder keeps (the first realisation's analysis figures and
 #: every run's time series, as the report links them)
@@ -62,8 +81,16 @@ SUMMARY_KEYS = (
 )
 
 
-def _run_file(run: str) -> str:
-    return run.replace("/", "_") + ".json"
+def _run_file(run: str, suffix: str = ".json") -> str:
+    return run.replace("/", "_") + suffix
+
+
+def _run_of(path: Path) -> str:
+    """The run name of a published file (`_run_file` inverted: ``D9_r1.npz`` → ``D9/r1``)."""
+    preset, sep, tail = path.stem.rpartition("_")
+    if sep and tail[:1] == "r" and tail[1:].isdigit():
+        return f"{preset}/{tail}"
+    return path.stem  # (one realisation: the run is the preset)
 
 
 def trim_analysis(analysis: Mapping[str, Any]) -> dict[str, Any]:
@@ -125,7 +152,8 @@ def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
     (dest / ANALYSES).mkdir(parents=True, exist_ok=True)
     (dest / "figures").mkdir(parents=True, exist_ok=True)
     candidates: dict[Path, str] = {}  # figure → its name in dest
-    for run, record in data.get("runs", {}).items():
+    first: dict[str, str] = {}  # preset → its first published run (the series kept)
+    for run, record in sorted(data.get("runs", {}).items(), key=lambda kv: _run_order(kv[0])):
         folder = Path(record.get("directory") or root / run)
         try:
             analysis = json.loads((folder / "analysis.json").read_text())
@@ -142,6 +170,8 @@ def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
             "summary": {k: summary.get(k) for k in SUMMARY_KEYS if k in summary},
         }
         write_json(dest / ANALYSES / _run_file(run), entry)
+        if first.setdefault(run.split("/")[0], run) == run:
+            _write_series(folder, analysis, dest / SERIES / _run_file(run, ".npz"))
         for name in RUN_FIGURES:
             src = folder / "figures" / name
             if src.exists():
@@ -158,6 +188,36 @@ def publish_campaign(out: str | os.PathLike, dest: str | os.PathLike) -> Path:
     data["published"] = {"from": str(root), "written": now()}
     write_json(dest / "campaign.json", data)
     return dest
+
+
+def _run_order(run: str) -> tuple[str, int]:
+    """Sort key of a run name ``PRESET/r<i>``: by preset, then realisation number."""
+    preset, _, tail = run.partition("/")
+    return preset, int(tail[1:]) if tail[1:].isdigit() else 0
+
+
+def _write_series(folder: Path, analysis: Mapping[str, Any], path: Path) -> None:
+    """The run's Fig. 8 curves (:func:`poregrain.plot.campaign.fig8_series`) as ``.npz``;
+    nothing if the run has no readable time series."""
+    from poregrain.plot.campaign import fig8_series
+    from poregrain.write.readers import read_timeseries
+
+    try:
+        ts = read_timeseries(folder)
+    except (OSError, KeyError):
+        return
+    series = fig8_series(ts, analysis.get("parameters") or {}, points=SERIES_POINTS)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, **{k: np.asarray(v) for k, v in series.items()})
+
+
+def read_series(path: str | os.PathLike) -> dict[str, Any]:
+    """A published run's Fig. 8 curves (``series/<run>.npz``) as a dict of arrays, with
+    ``rate_source`` as a string."""
+    with np.load(path) as data:
+        out: dict[str, Any] = {k: data[k] for k in data.files}
+    out["rate_source"] = str(out.get("rate_source", ""))
+    return out
 
 
 def _campaign_json(folder: Path, field: str, problem: str) -> dict[str, Any]:
@@ -206,6 +266,7 @@ def combine_published(
     origin: dict[str, str] = {}
     judged: list[tuple[Path, dict[str, Any]]] = []
     rows: list[dict[str, Any]] = []
+    series: dict[str, tuple[str, Path]] = {}  # preset → (run, its Fig. 8 curves)
     for source in map(Path, sources):
         data, found, summary = _published(source)
         judged.append((source, data))
@@ -219,13 +280,23 @@ def combine_published(
             analyses[run], summaries[run], origin[run] = analysis, summary[run], str(source)
         for row in data.get("table", []):
             rows.append({**row, "source": str(source)})
+        for path in sorted((source / SERIES).glob("*.npz"), key=lambda q: _run_order(_run_of(q))):
+            run = _run_of(path)
+            if run in analyses and origin[run] == str(source):  # the copy that counts
+                series.setdefault(run.split("/")[0], (run, path))
     claims = evaluate_claims(analyses)
     from poregrain.plot.campaign import campaign_figures  # (matplotlib only when combining)
 
     dest.mkdir(parents=True, exist_ok=True)
     drained = {r: a for r, a in analyses.items() if (a.get("parameters") or {}).get("drained")}
     figures = campaign_figures(dest, {}, drained)  # Fig. 18 over every published drained run
-    # (the undrained figure needs the time series, which a published part does not keep)
+    # (the undrained figure needs the full time series, which a published part does not keep)
+    pair = [series.get(name) for name in ("D3", "D9")]
+    if all(pair):
+        from poregrain.plot.campaign import draw_fig8
+
+        columns = [(run, read_series(path)) for run, path in pair]
+        figures.append(draw_fig8(dest / "figures" / "campaign_fig8.png", columns))
     for claim in claims:
         claim["source"] = "combined"
         if claim["holds"] != "not evaluated":

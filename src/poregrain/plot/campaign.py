@@ -20,7 +20,7 @@ from poregrain.analysis.measures import porosity_rate
 from poregrain.plot._common import new_figure, save
 from poregrain.write.readers import read_timeseries
 
-__all__ = ["campaign_figures"]
+__all__ = ["campaign_figures", "draw_fig8", "fig8_series"]
 
 
 def campaign_figures(
@@ -117,25 +117,60 @@ def campaign_figures(
     return paths
 
 
-def _fig8(root: Path, pair: Sequence[str], analyses: Mapping[str, Any]) -> Path:
-    """Fig. 8 analogue: Φ̄, dΦ̄/dt (the analysis' window), P̄ and μ_a of D3 and D9."""
-    fig = new_figure(9.0, 7.0)
-    axes = fig.subplots(4, 2, sharex="col", squeeze=False)
-    for col, run in enumerate(pair):
-        ts = read_timeseries(root / run)
-        params = (analyses.get(run) or {}).get("parameters") or {}
-        t = np.asarray(ts["time"], dtype=float)
-        rate, used = porosity_rate(ts, "window", params=params)
-        rows = (
-            (np.asarray(ts["porosity"], dtype=float), r"$\bar\Phi$"),
-            (rate, r"$d\bar\Phi/dt$ [1/s]"),
-            (np.asarray(ts["pressure_mean"], dtype=float) * 1e-6, r"$\bar P$ [MPa]"),
-            (np.asarray(ts["friction"], dtype=float), r"$\mu_a$"),
-        )
-        for ax, (y, label) in zip(axes[:, col], rows, strict=True):
-            ax.plot(t[1:], y[1:], lw=0.6)
+#: the curves of a Fig. 8 panel: (key of `fig8_series`, axis label)
+FIG8_ROWS = (
+    ("porosity", r"$\bar\Phi$"),
+    ("porosity_rate", r"$d\bar\Phi/dt$ [1/s]"),
+    ("pressure_mean", r"$\bar P$ [MPa]"),
+    ("friction", r"$\mu_a$"),
+)
+
+
+def fig8_series(
+    ts: Mapping[str, Any], params: Mapping[str, Any], points: int | None = None
+) -> dict[str, Any]:
+    """The curves of one Fig. 8 column from a run's time series: time [s], Φ̄, dΦ̄/dt over
+    the analysis' window [1/s] (computed at full resolution), P̄ [MPa], μ_a and
+    ``rate_source`` (the window). With ``points``, the means of blocks of k rows so that at
+    most ``points`` remain (float32; the rate is taken at full resolution first): small
+    enough to publish."""
+    t = np.asarray(ts["time"], dtype=float)
+    rate, used = porosity_rate(ts, "window", params=params)
+    out: dict[str, Any] = {
+        "time": t,
+        "porosity": np.asarray(ts["porosity"], dtype=float),
+        "porosity_rate": np.asarray(rate, dtype=float),
+        "pressure_mean": np.asarray(ts["pressure_mean"], dtype=float) * 1e-6,
+        "friction": np.asarray(ts["friction"], dtype=float),
+    }
+    if points:  # block means of k rows (no aliasing of the fast P̄ and μ_a)
+        step = max(1, math.ceil(t.size / points))
+        n = t.size // step * step
+        out = {k: v[:n].reshape(-1, step).mean(axis=1).astype(np.float32) for k, v in out.items()}
+    out["rate_source"] = used
+    return out
+
+
+def draw_fig8(path: Path, columns: Sequence[tuple[str, Mapping[str, Any]]]) -> Path:
+    """Fig. 8 analogue: Φ̄, dΦ̄/dt, P̄ and μ_a against time, one column per (run name,
+    `fig8_series`) — D3 and D9 in the paper."""
+    fig = new_figure(4.5 * len(columns), 7.0)
+    axes = fig.subplots(4, len(columns), sharex="col", squeeze=False)
+    for col, (run, series) in enumerate(columns):
+        t = np.asarray(series["time"], dtype=float)
+        for ax, (key, label) in zip(axes[:, col], FIG8_ROWS, strict=True):
+            ax.plot(t[1:], np.asarray(series[key], dtype=float)[1:], lw=0.6)
             ax.set_ylabel(label, fontsize=8)
             ax.tick_params(labelsize=7)
-        axes[0, col].set_title(f"{run} (rate: {used})", fontsize=8)
+        axes[0, col].set_title(f"{run} (rate: {series['rate_source']})", fontsize=8)
         axes[-1, col].set_xlabel("t [s]")
-    return save(fig, root / "figures" / "campaign_fig8.png", dpi=100)
+    return save(fig, path, dpi=100)
+
+
+def _fig8(root: Path, pair: Sequence[str], analyses: Mapping[str, Any]) -> Path:
+    """Fig. 8 of the campaign's own D3 and D9 runs (from their ``output.h5``)."""
+    columns = []
+    for run in pair:
+        params = (analyses.get(run) or {}).get("parameters") or {}
+        columns.append((run, fig8_series(read_timeseries(root / run), params)))
+    return draw_fig8(root / "figures" / "campaign_fig8.png", columns)
