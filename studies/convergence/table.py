@@ -68,20 +68,20 @@ def _granular_temperature(run: Path, t_from: float, diameter: float) -> float:
 def measure(run: Path, t_from: float = 0.02) -> dict[str, float]:
     """The study's measures of one run folder (NaN where undefined)."""
     from poregrain.analysis.drained import sustained_events
-    from poregrain.analysis.run_analysis import _config, analyze_run, run_parameters
+    from poregrain.analysis.measures import liquefaction_events
+    from poregrain.analysis.run_analysis import analyze_run
+    from poregrain.analysis.run_parameters import run_config, run_parameters
     from poregrain.analysis.series import pressure_extremum
     from poregrain.write.hdf5 import read_timeseries
 
     ts = read_timeseries(run)
-    config = _config(run)
+    config = run_config(run)
     params = run_parameters(config, ts)
     time = np.asarray(ts["time"], dtype=float)
     late = time >= t_from
     sub = {k: np.asarray(v)[late] for k, v in ts.items() if np.ndim(v) and len(v) == time.size}
     span = float(sub["time"][-1] - sub["time"][0]) if late.sum() > 1 else math.nan
     events = sustained_events(sub, params)
-    from poregrain.analysis.run_analysis import liquefaction_events
-
     raw = liquefaction_events(sub, params)
     mu = np.asarray(sub["friction"], dtype=float)
     out = {
