@@ -1,0 +1,70 @@
+"""The scripts that regenerate the tables in docs/physics.md (``studies/*/table.py``) run on
+a tiny sweep: they read what the runs write today (they once broke silently when a private
+helper they imported moved)."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import pytest
+
+from poregrain.sweep import run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SWEEP = """
+description = "tiny: the study scripts' smoke test"
+base = "D12"
+realisations = 2
+[set]
+"layer.rows" = 6
+"run.duration" = 0.004
+"run.output_interval" = 5e-5
+"run.snapshot_interval" = 0.002
+"run.energy_audit" = true
+[vary]
+"fluid.grain_force" = ["central", "adjoint"]
+"""
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(
+        f"study_{name}", ROOT / "studies" / name / "table.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("study")
+    (root / "tiny.toml").write_text(SWEEP)
+    out = root / "runs"
+    run_sweep(root / "tiny.toml", out, workers=2, log=lambda _: None)
+    return out
+
+
+def test_convergence_table_reads_a_sweep(sweep: Path) -> None:
+    table = _script("convergence")
+    study = table.tabulate(sweep, 0.001)
+    assert study["values"] == ["'central'", "'adjoint'"]
+    for runs in study["cells"].values():
+        assert len(runs) == 2
+        for m in runs:
+            assert math.isfinite(m["friction_mean"]) and math.isfinite(m["pmax_q999"])
+    text = "\n".join(table.markdown(study))
+    assert "grain_force = 'adjoint' (n)" in text and "Δ" in text
+
+
+def test_energy_table_reads_a_sweep(sweep: Path) -> None:
+    table = _script("energy")
+    data = table.table([sweep], "fluid.grain_force")
+    assert list(data["cells"]) == ["central", "adjoint"]  # the sweep file's order
+    for cell in data["cells"].values():
+        mean, _, n = cell["coupling"]
+        assert n == 2 and math.isfinite(mean)
+    assert abs(data["cells"]["adjoint"]["coupling"][0]) < 0.05
+    assert "grain_force = adjoint" in table.markdown(data)
