@@ -302,6 +302,11 @@ def build_model(
         say(
             f"pore fluid: {model.fluid.field.ny}x{model.fluid.field.nx} grid, solved every "
             f"{k} grain step{'s' if k > 1 else ''} ({how})"
+            + (
+                "; grain force: adjoint (energy-consistent, fluid.grain_force)"
+                if model.fluid.params.grain_force == "adjoint"
+                else ""
+            )
         )
     if model.energy_audit:
         note = "; run.parallel is ignored: the audit runs on one core" if model.parallel else ""
