@@ -8,8 +8,8 @@ claims again — ``report.md``, ``campaign.json``, every finished run's analysis
 summary fields the report uses (``analyses/<preset>_r<i>.json``) and the figures the report
 links, flattened into ``figures/``, and for the first realisation of each preset the curves
 of a Fig. 8 panel (``series/<preset>_r<i>.npz``: Φ̄, the windowed dΦ̄/dt, P̄, μ_a, as means
-of blocks of rows, at most `SERIES_POINTS`, :func:`poregrain.plot.campaign.fig8_series`) — into a folder meant for
-the repository (e.g. ``docs/ensemble/2026-12-17``).
+of blocks of rows, at most `SERIES_POINTS`, :func:`poregrain.plot.campaign.fig8_series`) —
+into a folder meant for the repository (e.g. ``docs/ensemble/2026-12-17``).
 
 :func:`combine_published` then judges the claims once over all runs of several published
 folders (:func:`poregrain.analysis.claims.evaluate_claims`, the same rule as one campaign)
