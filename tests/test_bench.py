@@ -20,6 +20,8 @@ def test_bench_reports_the_documented_keys():
         "coupled_auto_grain_steps_per_s",
         "coupled_auto_over_dry",
         "coupled_auto_substeps",
+        "coupled_adjoint_grain_steps_per_s",
+        "coupled_adjoint_over_dry",
         "grains",
         "dt",
         "phases",
@@ -33,6 +35,7 @@ def test_bench_reports_the_documented_keys():
     assert r["coupled_over_dry"] > 0 and r["dt"] > 0
     text = format_bench(r)
     assert "coupled (serial)" in text and "parallel" in text and "sub-stepped" in text
+    assert "adjoint" in text
     assert r["coupled_substeps"] == 1  # the default: every step
     assert 1 <= r["coupled_auto_substeps"] <= 8
     assert json.loads(main_json(r))["grains"] == r["grains"]

@@ -14,6 +14,8 @@ is that of steady shear, then timed:
   ``coupled_auto_over_dry`` and ``coupled_auto_substeps``: serial, the automatic
   sub-stepped scheme (``substeps = 0``), an option whose differences from every-step
   solves are measured in docs/physics.md (not a converged default);
+  ``coupled_adjoint_grain_steps_per_s`` and ``coupled_adjoint_over_dry``: serial, every
+  step, with the adjoint grain force (``fluid.grain_force = "adjoint"``, an option);
 * ``phases``: shares of the serial step spent in neighbours (list rebuilds, amortised),
   forces (contacts), integration, walls (wall sums and top-wall motion), fluid (coupled
   case: the coupled minus the dry step) and output (one time-series row per default output
@@ -192,6 +194,8 @@ def run_bench(
         substeps = wet.fluid.substeps
         auto = wet_model(PoreFluid(substeps=0))
         t_auto = _best(lambda: auto.advance(steps, dt), repeats)
+        adjoint = wet_model(PoreFluid(grain_force="adjoint"))
+        t_adjoint = _best(lambda: adjoint.advance(steps, dt), repeats)
     par = reference_model(parallel=True, rows=rows)
     t_par = timed(par)
     result = {
@@ -217,6 +221,8 @@ def run_bench(
         result["coupled_auto_grain_steps_per_s"] = n * steps / t_auto
         result["coupled_auto_over_dry"] = t_auto / serial
         result["coupled_auto_substeps"] = int(auto.fluid.substeps)
+        result["coupled_adjoint_grain_steps_per_s"] = n * steps / t_adjoint
+        result["coupled_adjoint_over_dry"] = t_adjoint / serial
         phases["fluid"] = max(t_wet - serial, 0.0) / steps
         wet_par = wet_model(PoreFluid(), parallel=True)
         t_wet_par = _best(lambda: wet_par.advance(steps, dt), repeats)
@@ -254,6 +260,12 @@ def format_bench(r: dict) -> str:
             f"  coupled, sub-stepped {r['coupled_auto_grain_steps_per_s']:.3e} "
             f"grain-steps/s (coupled/dry step cost x{r['coupled_auto_over_dry']:.2f}; "
             f"substeps = 0: every {r['coupled_auto_substeps']} steps, an option)"
+        )
+    if "coupled_adjoint_grain_steps_per_s" in r:
+        lines.append(
+            f"  coupled, adjoint     {r['coupled_adjoint_grain_steps_per_s']:.3e} "
+            f"grain-steps/s (coupled/dry step cost x{r['coupled_adjoint_over_dry']:.2f}; "
+            "every step, fluid.grain_force = adjoint, an option)"
         )
     if "coupled_grain_steps_per_s_parallel" in r:
         lines.append(
