@@ -123,6 +123,9 @@ def _fmt(mean: float, se: float) -> str:
     return f"{mean:.3g}" + (f" ± {se:.2g}" if math.isfinite(se) else "")
 
 
+_MISSING = object()
+
+
 def tabulate(sweep_dir: Path, t_from: float) -> dict:
     """Measures of every finished run of a sweep folder, grouped by the varied value."""
     import tomllib
@@ -135,7 +138,11 @@ def tabulate(sweep_dir: Path, t_from: float) -> dict:
         if summary.get("stop_reason") != "stop_time":
             continue
         section, name = key.split(".", 1)
-        value = summary["config"][section][name]
+        value = summary["config"][section].get(name, _MISSING)
+        if value is _MISSING:  # a run written before the key existed: its default
+            from poregrain.config import load_config
+
+            value = load_config(run / "config.toml").to_dict()[section][name]
         cells.setdefault(repr(value), []).append(measure(run, t_from))
     return {
         "sweep": str(sweep_dir),
