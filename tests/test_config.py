@@ -619,6 +619,8 @@ def _valid_config(draw: st.DrawFn) -> dict[str, Any]:
     fluid = data.get("fluid", {})
     if fluid.get("permeability_floor", 0) > 0 and fluid.get("permeability_cap", 0) > 0:
         fluid["permeability_cap"] = max(fluid["permeability_cap"], fluid["permeability_floor"])
+    if fluid.get("grain_force") == "adjoint":  # the adjoint of the Eq. 15 divergence only
+        fluid["forcing"] = "velocity_divergence"
     run = data.get("run", {})
     if run.get("dt", 0.0) > run.get("duration", 0.02):
         run["dt"] = 0.0
