@@ -347,20 +347,16 @@ def _gather_adjoint(lo, hi, force_out, gx, gy, pos, radius, nx, ny, inv_dx, inv_
         wys = fys - r0
         w0 = 1.0 - wys
         w1 = wys
-        if r0 == 0:  # the mirror image of the part below the bottom line: face row 1
-            w0 = -w0
-            r0 = 1
-            o = 0
+        fa = r0 if r0 > 0 else 1
+        fb = r0 + 1 if r0 + 1 < ny else ny - 1
+        if fa == fb:  # one face row: the part beyond the wall line is its mirror image
+            w0 = -w0 if r0 == 0 else w0
+            w1 = -w1 if r0 + 1 == ny else w1
+            o = (fa - 1) * nx
             c = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
             force_out[p, 1] = -a * (w0 + w1) * c
             continue
-        if r0 == ny - 1:  # the part above the top line: its mirror image on face row ny − 1
-            w1 = -w1
-            o = (ny - 2) * nx
-            c = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
-            force_out[p, 1] = -a * (w0 + w1) * c
-            continue
-        o = (r0 - 1) * nx
+        o = (fa - 1) * nx
         c = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
         o += nx
         d = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
