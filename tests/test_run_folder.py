@@ -323,3 +323,36 @@ def test_resume_with_another_progress_setting(tmp_path, capsys):
     code, err = _run(capsys, "--resume", str(out), "--no-figures")  # run.progress = true
     assert code == 0, err
     assert json.loads((out / "summary.json").read_text())["stop_reason"] == "stop_time"
+
+
+def test_resume_from_a_checkpoint_written_before_a_key_existed(tmp_path, capsys):
+    """A checkpoint of an older poregrain lacks the keys added since (here
+    ``fluid.grain_force``) and carries another fingerprint; it resumes when every key it has
+    matches, the missing one reading as its default, and is refused when the run asks for
+    another value of the missing key."""
+    from poregrain.write.checkpoint import list_checkpoints, read_checkpoint, write_checkpoint
+
+    out = tmp_path / "run"
+    code, err = _run(capsys, *TINY, "--set", "run.checkpoint_interval=2e-5", "--out", str(out))
+    assert code == 0, err
+    full = json.loads((out / "summary.json").read_text())
+    (out / "summary.json").unlink()
+    for path in list_checkpoints(out / "checkpoints"):
+        payload = read_checkpoint(path)
+        meta = payload["metadata"]
+        assert meta["config"].pop("fluid.grain_force") == "central"
+        meta["config_fingerprint"] = "0" * 64  # as an older version's hash would differ
+        write_checkpoint(out / "checkpoints", payload)
+    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
+    assert code == 0, err
+    again = json.loads((out / "summary.json").read_text())
+    assert again["complete"] and again["simulated_time"] == full["simulated_time"]
+    (out / "summary.json").unlink()
+    text = (out / "config.toml").read_text()
+    assert '\ngrain_force = "central"\n' in text
+    (out / "config.toml").write_text(text.replace('"central"', '"adjoint"'))
+    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
+    assert code == 2
+    line = _one_line_error(err)
+    assert "checkpoint" in line
+    assert "fluid.grain_force: stored 'central', requested 'adjoint'" in line

@@ -26,7 +26,7 @@ from typing import Any
 
 from .config import Config
 from .config.legacy import OLD_KINDS, OLD_SUFFIXES, SIDES
-from .config.schema import kind_keys
+from .config.schema import defaults, kind_keys
 from .errors import ConfigError
 
 RUN_FILES = ("config.toml", "output.h5", "summary.json")
@@ -60,11 +60,6 @@ def _flatten(config: Any) -> dict[str, Any]:
     return {
         k: v for s, t in data.items() if isinstance(t, dict) for k, v in walk(f"{s}.", t).items()
     }
-
-
-def is_flat_legacy(flat: dict[str, Any]) -> bool:
-    """True for a flat configuration of the old form (``"fluid.bottom": "drained"``)."""
-    return any(isinstance(flat.get(f"fluid.{side}"), str) for side in SIDES)
 
 
 def upgrade_flat(flat: dict[str, Any]) -> dict[str, Any]:
@@ -117,7 +112,9 @@ def fingerprint_differences(stored: Any, requested: Any) -> list[str]:
 
     Args:
         stored, requested: configurations, their ``to_dict()``, or already flat
-            ``{"section.key": value}`` mappings (as kept in a checkpoint).
+            ``{"section.key": value}`` mappings (as kept in a checkpoint). A key that
+            ``stored`` lacks (a checkpoint written before the key existed) compares as
+            the key's schema default.
     """
 
     def flat(config: Any) -> dict[str, Any]:
@@ -126,6 +123,10 @@ def fingerprint_differences(stored: Any, requested: Any) -> list[str]:
         return fingerprinted(config)
 
     a, b = flat(stored), flat(requested)
+    # A key the stored configuration lacks was added to the schema after it was written;
+    # new keys default to the behaviour that came before them, so it reads as its default.
+    default = _flatten(defaults())
+    a.update({k: default[k] for k in set(b) - set(a) if k in default})
     return [
         f"{key}: stored {a.get(key)!r}, requested {b.get(key)!r}"
         for key in sorted(set(a) | set(b))
@@ -243,7 +244,8 @@ def resume_point(
     if meta["config_fingerprint"] != config_fingerprint(config):
         stored = dict(meta.get("config") or {})
         diff = fingerprint_differences(stored, config)
-        if diff or not is_flat_legacy(stored):  # an old-form checkpoint may match key by key
+        # an older checkpoint (old-form keys, or keys added since) may match key by key
+        if diff or not stored:
             refuse_differences(
                 diff or ["(fingerprint differs; keys unknown)"],
                 f"checkpoint {loaded.path.name}",
