@@ -8,6 +8,7 @@ import importlib.util
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from poregrain.sweep import run_sweep
@@ -57,6 +58,16 @@ def test_convergence_table_reads_a_sweep(sweep: Path) -> None:
             assert math.isfinite(m["friction_mean"]) and math.isfinite(m["pmax_q999"])
     text = "\n".join(table.markdown(study))
     assert "grain_force = 'adjoint' (n)" in text and "Δ" in text
+    rows = [line for line in table.overview([study]) if line.startswith("| D12 |")]
+    assert len(rows) == 1 and "grain_force: 'adjoint' (vs 'central') | 2 |" in rows[0]
+    cells = rows[0].strip("|").split("|")[3:]
+    assert len(cells) == len(table.MEASURES)
+    # the node-pressure quantile's paired z, from the same numbers by hand
+    ref = {m["seed"]: m for m in study["cells"]["'central'"]}
+    d = [m["pmax_q999"] - ref[m["seed"]]["pmax_q999"] for m in study["cells"]["'adjoint'"]]
+    z = np.mean(d) / (np.std(d, ddof=1) / math.sqrt(len(d)))
+    names = [name for name, _ in table.MEASURES]
+    assert cells[names.index("pmax_q999")].strip().strip("*") == f"{z:+.1f}"
 
 
 def test_energy_table_reads_a_sweep(sweep: Path) -> None:

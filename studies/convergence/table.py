@@ -8,6 +8,12 @@ packings, one numerical factor varied), then tabulate it::
     .venv/bin/python studies/convergence/table.py runs/conv/d12_substeps [more sweep folders] \\
         [--json out.json] [--markdown out.md]
 
+``--overview`` with the studies' JSON files (``results/*.json``) writes one table of every
+cell — each measure's paired difference in its standard errors — the study at a glance::
+
+    .venv/bin/python studies/convergence/table.py --overview \\
+        studies/convergence/results/*.json --markdown studies/convergence/results/overview.md
+
 For every run the script measures, over t ≥ ``--from`` (default 0.02 s, after the initial
 dilation): the sustained liquefaction events per second and the raw μ_a ≤ 0 dips per
 second (:func:`poregrain.analysis.drained.sustained_events`), the 1st percentile of μ_a,
@@ -153,6 +159,52 @@ def tabulate(sweep_dir: Path, t_from: float) -> dict:
     }
 
 
+def paired(runs: list[dict], ref_by_seed: dict, name: str) -> tuple[float, float, int]:
+    """Mean ± s.e. of ``name``'s difference from the reference run of the same seed."""
+    return _mean_se(
+        [m[name] - ref_by_seed[m["seed"]][name] for m in runs if m["seed"] in ref_by_seed]
+    )
+
+
+def overview(studies: list[dict], limit: float = 2.0) -> list[str]:
+    """One row per studied cell (preset, factor, value other than the reference): each
+    measure's paired difference in its own standard errors, bold beyond ``limit`` — the
+    convergence study at a glance."""
+    lines = [
+        f"Paired difference from the reference value, in standard errors (Δ/s.e.; **bold**: "
+        f"beyond {limit:g}); n = packings paired.",
+        "",
+        "| preset | factor: value (vs reference) | n | "
+        + " | ".join(label for _, label in MEASURES)
+        + " |",
+        "|---|---|---|" + "---|" * len(MEASURES),
+    ]
+    for study in studies:
+        values, cells = study["values"], study["cells"]
+        ref_by_seed = {m["seed"]: m for m in cells.get(values[0], [])}
+        for v in values[1:]:
+            row, n = [], 0
+            for name, _ in MEASURES:
+                dm, dse, dn = paired(cells.get(v, []), ref_by_seed, name)
+                n = max(n, dn)
+                if not dn or not math.isfinite(dm):
+                    row.append("n/a")
+                elif dm == 0.0:
+                    row.append("0")
+                elif not (math.isfinite(dse) and dse > 0):
+                    row.append("n/a")
+                else:
+                    z = dm / dse
+                    row.append(f"**{z:+.1f}**" if abs(z) > limit else f"{z:+.1f}")
+            factor = study["key"].split(".")[-1]
+            lines.append(
+                f"| {study['base']} | {factor}: {v} (vs {values[0]}) | {n} | "
+                + " | ".join(row)
+                + " |"
+            )
+    return lines + [""]
+
+
 def markdown(study: dict) -> list[str]:
     key, values, cells = study["key"], study["values"], study["cells"]
     ref = cells.get(values[0], [])
@@ -172,10 +224,7 @@ def markdown(study: dict) -> list[str]:
             mean, se, n = _mean_se([m[name] for m in ms])
             text = f"{_fmt(mean, se)} ({n})"
             if v != values[0] and ms:
-                diffs = [
-                    m[name] - ref_by_seed[m["seed"]][name] for m in ms if m["seed"] in ref_by_seed
-                ]
-                dm, dse, dn = _mean_se(diffs)
+                dm, dse, dn = paired(ms, ref_by_seed, name)
                 if dn:
                     text += f"; Δ {_fmt(dm, dse)}"
             row.append(text)
@@ -185,15 +234,32 @@ def markdown(study: dict) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sweeps", nargs="+", help="sweep folders (poregrain sweep --out)")
+    parser.add_argument(
+        "sweeps",
+        nargs="+",
+        help="sweep folders (poregrain sweep --out), or JSON files this script wrote (--json)",
+    )
+    parser.add_argument(
+        "--overview",
+        action="store_true",
+        help="one table of every cell's paired differences in standard errors",
+    )
     parser.add_argument("--from", dest="t_from", type=float, default=0.02, help="t >= this [s]")
     parser.add_argument("--json", help="write the measures here")
     parser.add_argument("--markdown", help="write the tables here")
     args = parser.parse_args(argv)
-    studies = [tabulate(Path(s), args.t_from) for s in args.sweeps]
+    studies = []
+    for source in map(Path, args.sweeps):
+        if source.suffix == ".json":
+            studies += json.loads(source.read_text())
+        else:
+            studies.append(tabulate(source, args.t_from))
     lines = []
-    for study in studies:
-        lines += markdown(study)
+    if args.overview:
+        lines = overview(studies)
+    else:
+        for study in studies:
+            lines += markdown(study)
     text = "\n".join(lines)
     print(text)
     for target in (args.json, args.markdown):
