@@ -68,6 +68,8 @@ def test_convergence_table_reads_a_sweep(sweep: Path) -> None:
     z = np.mean(d) / (np.std(d, ddof=1) / math.sqrt(len(d)))
     names = [name for name, _ in table.MEASURES]
     assert cells[names.index("pmax_q999")].strip().strip("*") == f"{z:+.1f}"
+    table.overview_figure([study], str(sweep.parent / "overview.png"))
+    assert (sweep.parent / "overview.png").stat().st_size > 10_000
 
 
 def test_energy_table_reads_a_sweep(sweep: Path) -> None:

@@ -12,7 +12,8 @@ packings, one numerical factor varied), then tabulate it::
 cell — each measure's paired difference in its standard errors — the study at a glance::
 
     .venv/bin/python studies/convergence/table.py --overview \\
-        studies/convergence/results/*.json --markdown studies/convergence/results/overview.md
+        studies/convergence/results/*.json --markdown studies/convergence/results/overview.md \\
+        --figure studies/convergence/results/overview.png
 
 For every run the script measures, over t ≥ ``--from`` (default 0.02 s, after the initial
 dilation): the sustained liquefaction events per second and the raw μ_a ≤ 0 dips per
@@ -166,6 +167,30 @@ def paired(runs: list[dict], ref_by_seed: dict, name: str) -> tuple[float, float
     )
 
 
+def overview_rows(studies: list[dict]) -> list[tuple[str, str, int, list[float]]]:
+    """(preset, "factor: value (vs reference)", packings paired, z per measure) for every
+    studied cell; z = paired difference / its standard error (0 where both are 0, NaN
+    where undefined)."""
+    rows = []
+    for study in studies:
+        values, cells = study["values"], study["cells"]
+        ref_by_seed = {m["seed"]: m for m in cells.get(values[0], [])}
+        factor = study["key"].split(".")[-1]
+        for v in values[1:]:
+            zs, n = [], 0
+            for name, _ in MEASURES:
+                dm, dse, dn = paired(cells.get(v, []), ref_by_seed, name)
+                n = max(n, dn)
+                if dn and dm == 0.0:
+                    zs.append(0.0)
+                elif dn and math.isfinite(dm) and math.isfinite(dse) and dse > 0:
+                    zs.append(dm / dse)
+                else:
+                    zs.append(math.nan)
+            rows.append((study["base"], f"{factor}: {v} (vs {values[0]})", n, zs))
+    return rows
+
+
 def overview(studies: list[dict], limit: float = 2.0) -> list[str]:
     """One row per studied cell (preset, factor, value other than the reference): each
     measure's paired difference in its own standard errors, bold beyond ``limit`` — the
@@ -179,30 +204,48 @@ def overview(studies: list[dict], limit: float = 2.0) -> list[str]:
         + " |",
         "|---|---|---|" + "---|" * len(MEASURES),
     ]
-    for study in studies:
-        values, cells = study["values"], study["cells"]
-        ref_by_seed = {m["seed"]: m for m in cells.get(values[0], [])}
-        for v in values[1:]:
-            row, n = [], 0
-            for name, _ in MEASURES:
-                dm, dse, dn = paired(cells.get(v, []), ref_by_seed, name)
-                n = max(n, dn)
-                if not dn or not math.isfinite(dm):
-                    row.append("n/a")
-                elif dm == 0.0:
-                    row.append("0")
-                elif not (math.isfinite(dse) and dse > 0):
-                    row.append("n/a")
-                else:
-                    z = dm / dse
-                    row.append(f"**{z:+.1f}**" if abs(z) > limit else f"{z:+.1f}")
-            factor = study["key"].split(".")[-1]
-            lines.append(
-                f"| {study['base']} | {factor}: {v} (vs {values[0]}) | {n} | "
-                + " | ".join(row)
-                + " |"
-            )
+    for base, cell, n, zs in overview_rows(studies):
+        row = [
+            "n/a" if not math.isfinite(z) else "0" if z == 0.0
+            else f"**{z:+.1f}**" if abs(z) > limit else f"{z:+.1f}"
+            for z in zs
+        ]  # fmt: skip
+        lines.append(f"| {base} | {cell} | {n} | " + " | ".join(row) + " |")
     return lines + [""]
+
+
+def overview_figure(studies: list[dict], path: str, limit: float = 2.0) -> None:
+    """The overview as a map: rows the cells, columns the measures, colour the paired z
+    (clipped at ±5), the value written in each square and framed beyond ``limit``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = overview_rows(studies)
+    z = np.array([r[3] for r in rows], dtype=float)
+    fig, ax = plt.subplots(figsize=(11, 0.42 * len(rows) + 2.6))
+    ax.imshow(np.clip(z, -5, 5), cmap="RdBu_r", vmin=-5, vmax=5, aspect="auto")
+    for i in range(z.shape[0]):
+        for j in range(z.shape[1]):
+            if math.isfinite(z[i, j]):
+                big = abs(z[i, j]) > limit
+                ax.text(j, i, f"{z[i, j]:+.1f}", ha="center", va="center", fontsize=8,
+                        weight="bold" if big else "normal",
+                        color="white" if abs(z[i, j]) > 3.5 else "black")  # fmt: skip
+                if big:
+                    ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, lw=1.5))
+    ax.set_yticks(range(len(rows)), [f"{r[0]}  {r[1]}  (n={r[2]})" for r in rows], fontsize=8)
+    ax.set_xticks(range(len(MEASURES)), [m[1] for m in MEASURES], rotation=35, ha="right",
+                  fontsize=8)  # fmt: skip
+    ax.set_title(
+        f"Convergence study: paired difference / standard error (framed: beyond {limit:g})",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def markdown(study: dict) -> list[str]:
@@ -244,6 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="one table of every cell's paired differences in standard errors",
     )
+    parser.add_argument("--figure", help="with --overview: draw the overview map here (PNG)")
     parser.add_argument("--from", dest="t_from", type=float, default=0.02, help="t >= this [s]")
     parser.add_argument("--json", help="write the measures here")
     parser.add_argument("--markdown", help="write the tables here")
@@ -257,6 +301,8 @@ def main(argv: list[str] | None = None) -> int:
     lines = []
     if args.overview:
         lines = overview(studies)
+        if args.figure:
+            overview_figure(studies, args.figure)
     else:
         for study in studies:
             lines += markdown(study)
