@@ -70,6 +70,28 @@ def time_step(
     }
 
 
+#: A run whose contacts carry so much more than the stress its time step was set for that
+#: the step exceeds this multiple of its safety (at the contacts' 99th-percentile stress)
+#: is warned about: D9 at 1.0x is converged on mu_a, U13 at ~1.55x is not (docs/physics.md,
+#: "Time step").
+SAFETY_GROWTH_WARN = 1.25
+
+
+def effective_safety(dt: float, step: dict, stress: float) -> float:
+    """``dt`` [s] as a fraction of the fastest contact period at ``stress`` [Pa] instead of
+    the stress the :func:`time_step` result ``step`` was computed for. The Hertz stiffness
+    grows as F^{1/3}, so the period shrinks as (stress / step["stress"])^{-1/6}: a layer whose
+    contacts carry 10x the stress (an undrained layer hardening by dilatancy) runs at 1.47x
+    the safety it asked for.
+
+    Example:
+        >>> step = {"period": 1.0e-6, "stress": 2.4e6}
+        >>> round(effective_safety(1.0e-7, step, 2.4e7), 3)
+        0.147
+    """
+    return dt / step["period"] * (max(float(stress), 1.0) / step["stress"]) ** (1.0 / 6.0)
+
+
 class Model:
     """Grains between rough walls, optionally filled with pore fluid.
 

@@ -30,13 +30,15 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from . import __version__
 from .config import CONSTRUCTORS, Config, build, load_config
 from .errors import ConfigError
 from .grains.parameters import W_V_X
 from .grains.preparation import prepare_layer
 from .json_data import write_json
-from .model import Model, time_step
+from .model import SAFETY_GROWTH_WARN, Model, effective_safety, time_step
 from .run_folder import (
     RESUMABLE_KEYS,
     RUN_FILES,
@@ -199,6 +201,35 @@ def pore_fluid(section: Mapping[str, Any]) -> Any:
     if not section["enabled"]:
         return None
     return build(CONSTRUCTORS["fluid"], section)
+
+
+def _time_step_watch(ts: dict, info: dict, say: Callable[[str], None]) -> dict[str, float]:
+    """How the time step fared against the stress the contacts carried (the top wall's
+    ``normal_stress``): its 99th percentile and the step's effective safety there and at the
+    maximum (`effective_safety`); a warning when the first exceeds
+    :data:`SAFETY_GROWTH_WARN` x the safety asked for."""
+    sigma = np.asarray(ts.get("normal_stress", ()), dtype=float)
+    sigma = sigma[np.isfinite(sigma)]
+    if sigma.size == 0:
+        return {}
+    step, dt = info["time_step"], info["dt"]
+    q99 = float(np.quantile(sigma, 0.99))
+    out = {
+        "contact_stress_q99": q99,
+        "effective_safety_q99": effective_safety(dt, step, q99),
+        "effective_safety_max": effective_safety(dt, step, float(sigma.max())),
+    }
+    asked = dt / step["period"]
+    if out["effective_safety_q99"] > SAFETY_GROWTH_WARN * asked:
+        say(
+            f"warning: the contacts carried up to {q99 / 1e6:.3g} MPa (99th percentile of the "
+            f"top wall's normal stress), {q99 / step['stress']:.3g}x the {step['stress'] / 1e6:.3g}"
+            f" MPa the time step was set for, so dt was {out['effective_safety_q99']:.3g} of "
+            f"the fastest contact period there (asked: {asked:.3g}); at U13 such a step moved "
+            f"mu_a by 13 % (docs/physics.md, 'Time step'): for converged numbers rerun with "
+            f"run.dt_safety = {asked * asked / out['effective_safety_q99']:.2g}"
+        )
+    return out
 
 
 def build_model(
@@ -453,7 +484,7 @@ def run_case(
             "steps": steps,
             "wall_time_s": wall,
             "grain_steps_per_s": steps * model.state.n / wall if wall > 0 else math.nan,
-            "time_step": info["time_step"],
+            "time_step": {**info["time_step"], **_time_step_watch(ts, info, say)},
             "preparation": info["preparation"],
             # the layer porosity (grains' area between the wall lines) at t0: the number of
             # the run header, of the time series' first row and of the analysis' phi_initial
