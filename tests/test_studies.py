@@ -58,7 +58,7 @@ def test_convergence_table_reads_a_sweep(sweep: Path) -> None:
             assert math.isfinite(m["friction_mean"]) and math.isfinite(m["pmax_q999"])
     text = "\n".join(table.markdown(study))
     assert "grain_force = 'adjoint' (n)" in text and "Δ" in text
-    rows = [line for line in table.overview([study]) if line.startswith("| D12 |")]
+    rows = [line for line in table.overview([study]) if line.startswith("| runs |")]
     assert len(rows) == 1 and "grain_force: 'adjoint' (vs 'central') | 2 |" in rows[0]
     cells = rows[0].strip("|").split("|")[3:]
     assert len(cells) == len(table.MEASURES)

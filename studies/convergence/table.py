@@ -168,9 +168,10 @@ def paired(runs: list[dict], ref_by_seed: dict, name: str) -> tuple[float, float
 
 
 def overview_rows(studies: list[dict]) -> list[tuple[str, str, int, list[float]]]:
-    """(preset, "factor: value (vs reference)", packings paired, z per measure) for every
-    studied cell; z = paired difference / its standard error (0 where both are 0, NaN
-    where undefined)."""
+    """(study, "factor: value (vs reference)", packings paired, z per measure) for every
+    studied cell (the study: its sweep folder's name, which says the preset and what is held
+    fixed, e.g. ``d12_grid_adjoint``); z = paired difference / its standard error (0 where
+    both are 0, NaN where undefined)."""
     rows = []
     for study in studies:
         values, cells = study["values"], study["cells"]
@@ -187,19 +188,20 @@ def overview_rows(studies: list[dict]) -> list[tuple[str, str, int, list[float]]
                     zs.append(dm / dse)
                 else:
                     zs.append(math.nan)
-            rows.append((study["base"], f"{factor}: {v} (vs {values[0]})", n, zs))
+            name = Path(study.get("sweep", "")).name or study["base"]
+            rows.append((name, f"{factor}: {v} (vs {values[0]})", n, zs))
     return rows
 
 
 def overview(studies: list[dict], limit: float = 2.0) -> list[str]:
-    """One row per studied cell (preset, factor, value other than the reference): each
+    """One row per studied cell (study, factor, value other than the reference): each
     measure's paired difference in its own standard errors, bold beyond ``limit`` — the
     convergence study at a glance."""
     lines = [
         f"Paired difference from the reference value, in standard errors (Δ/s.e.; **bold**: "
         f"beyond {limit:g}); n = packings paired.",
         "",
-        "| preset | factor: value (vs reference) | n | "
+        "| study | factor: value (vs reference) | n | "
         + " | ".join(label for _, label in MEASURES)
         + " |",
         "|---|---|---|" + "---|" * len(MEASURES),
@@ -235,7 +237,7 @@ def overview_figure(studies: list[dict], path: str, limit: float = 2.0) -> None:
                         color="white" if abs(z[i, j]) > 3.5 else "black")  # fmt: skip
                 if big:
                     ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, lw=1.5))
-    ax.set_yticks(range(len(rows)), [f"{r[0]}  {r[1]}  (n={r[2]})" for r in rows], fontsize=8)
+    ax.set_yticks(range(len(rows)), [f"{r[0]}:  {r[1]}  (n={r[2]})" for r in rows], fontsize=8)
     ax.set_xticks(range(len(MEASURES)), [m[1] for m in MEASURES], rotation=35, ha="right",
                   fontsize=8)  # fmt: skip
     ax.set_title(
