@@ -12,7 +12,7 @@ import pytest
 
 from poregrain.cli import main
 from poregrain.grains.hertz_mindlin import HertzMindlin
-from poregrain.model import SAFETY_GROWTH_WARN, effective_safety, time_step
+from poregrain.grains.stepsize import SAFETY_GROWTH_WARN, effective_safety, time_step
 from poregrain.runner import _time_step_watch
 from poregrain.state import Box, GrainState
 

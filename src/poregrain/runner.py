@@ -37,8 +37,9 @@ from .config import CONSTRUCTORS, Config, build, load_config
 from .errors import ConfigError
 from .grains.parameters import W_V_X
 from .grains.preparation import prepare_layer
+from .grains.stepsize import SAFETY_GROWTH_WARN, effective_safety, time_step
 from .json_data import write_json
-from .model import SAFETY_GROWTH_WARN, Model, effective_safety, time_step
+from .model import Model
 from .run_folder import (
     RESUMABLE_KEYS,
     RUN_FILES,
