@@ -55,6 +55,18 @@ def _one_line_error(err: str) -> str:
     return lines[0]
 
 
+def _refused_after_editing(capsys, out: Path, old: str, new: str) -> str:
+    """Mark the run in ``out`` interrupted, replace ``old`` by ``new`` in its config.toml,
+    resume it, and return the one-line error of the refusal (exit code 2)."""
+    (out / "summary.json").unlink()
+    text = (out / "config.toml").read_text()
+    assert old in text
+    (out / "config.toml").write_text(text.replace(old, new))
+    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
+    assert code == 2
+    return _one_line_error(err)
+
+
 @pytest.fixture
 def finished(tmp_path, capsys) -> Path:
     out = tmp_path / "run"
@@ -131,13 +143,7 @@ def test_checkpoint_fingerprint_refuses_a_stale_checkpoint(tmp_path, capsys):
     meta = load_latest(out / "checkpoints").payload["metadata"]
     assert meta["config_fingerprint"] == config_fingerprint(load_config(out / "config.toml"))
     # an interrupted run whose config.toml was replaced by another configuration's
-    (out / "summary.json").unlink()
-    text = (out / "config.toml").read_text()
-    assert "\nfriction = 0.5\n" in text
-    (out / "config.toml").write_text(text.replace("\nfriction = 0.5\n", "\nfriction = 0.4\n"))
-    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
-    assert code == 2
-    line = _one_line_error(err)
+    line = _refused_after_editing(capsys, out, "\nfriction = 0.5\n", "\nfriction = 0.4\n")
     assert "checkpoint" in line and "grains.friction" in line and "0.4" in line
 
 
@@ -347,12 +353,8 @@ def test_resume_from_a_checkpoint_written_before_a_key_existed(tmp_path, capsys)
     assert code == 0, err
     again = json.loads((out / "summary.json").read_text())
     assert again["complete"] and again["simulated_time"] == full["simulated_time"]
-    (out / "summary.json").unlink()
-    text = (out / "config.toml").read_text()
-    assert '\ngrain_force = "central"\n' in text
-    (out / "config.toml").write_text(text.replace('"central"', '"adjoint"'))
-    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
-    assert code == 2
-    line = _one_line_error(err)
+    line = _refused_after_editing(
+        capsys, out, '\ngrain_force = "central"\n', '\ngrain_force = "adjoint"\n'
+    )
     assert "checkpoint" in line
     assert "fluid.grain_force: stored 'central', requested 'adjoint'" in line

@@ -223,7 +223,7 @@ def _time_step_watch(ts: dict, info: dict, say: Callable[[str], None]) -> dict[s
     asked = dt / step["period"]
     if out["effective_safety_q99"] > SAFETY_GROWTH_WARN * asked:
         say(
-            f"warning: the contacts carried up to {q99 / 1e6:.3g} MPa (99th percentile of the "
+            f"warning: the contacts carried {q99 / 1e6:.3g} MPa (the 99th percentile of the "
             f"top wall's normal stress), {q99 / step['stress']:.3g}x the {step['stress'] / 1e6:.3g}"
             f" MPa the time step was set for, so dt was {out['effective_safety_q99']:.3g} of "
             f"the fastest contact period there (asked: {asked:.3g}); at U13 such a step moved "
