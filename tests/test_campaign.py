@@ -271,6 +271,29 @@ def test_realisations_run_with_their_own_seeds(tmp_path: Path) -> None:
         campaign.run_campaign("table1", out, presets=["D1"], realisations=0, log=_quiet)
 
 
+def test_only_runs_the_named_realisation_with_its_planned_seed(tmp_path: Path) -> None:
+    out = tmp_path / "part"
+    with pytest.raises(ConfigError, match="D1/r3.*planned: D1/r1, D1/r2"):
+        campaign.run_campaign(
+            "table1", out, presets=["D1"], realisations=2, only=["D1/r3"], log=_quiet
+        )
+    assert not out.exists()  # refused before anything ran
+    result = campaign.run_campaign(
+        "table1",
+        out,
+        duration=0.001,
+        presets=["D1"],
+        overrides=TINY,
+        log=_quiet,
+        realisations=2,
+        only=["D1/r2"],
+    )
+    assert set(result["runs"]) == {"D1/r2"}
+    assert not (out / "D1" / "r1").exists()
+    summary = json.loads((out / "D1" / "r2" / "summary.json").read_text())
+    assert summary["config"]["run"]["seed"] == 2
+
+
 def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None:
     out = tmp_path / "pair"
     result = campaign.run_campaign(

@@ -63,6 +63,7 @@ def _campaign_command(args: argparse.Namespace) -> int:
             realisations=args.realisations,
             report_only=args.report_only,
             publish=args.publish,
+            only=args.only.split(",") if args.only is not None else None,
         )
     except (PoregrainError, ValueError) as err:
         print(f"poregrain campaign: error: {str(err).splitlines()[0]}", file=sys.stderr)
@@ -97,6 +98,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--realisations",
         default="1",
         help="runs per preset with packing seeds s, s+1, ... into <preset>/r<i>/ (default 1)",
+    )
+    p.add_argument(
+        "--only",
+        metavar="RUNS",
+        help="comma-separated runs of the plan to run and report, e.g. D2/r3 (with "
+        "--realisations 3: the third packing of D2 alone)",
     )
     p.add_argument(
         "--report-only",

@@ -89,6 +89,7 @@ def run_campaign(
     realisations: int = 1,
     report_only: bool = False,
     publish: str | os.PathLike | None = None,
+    only: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """Run a campaign's presets into ``out/<preset>/`` and write ``out/report.md``.
 
@@ -114,14 +115,18 @@ def run_campaign(
             as ``"not finished"``) and write the report.
         publish: also copy the small results into this folder for committing
             (:func:`poregrain.campaign.publish.publish_campaign`).
+        only: run (and report) just these of the planned runs, e.g. ``["D2/r3"]``: one
+            realisation that an earlier part left unfinished, or a share of the campaign for
+            another machine; the seeds stay those of the full plan.
 
     Returns:
         ``{"name", "out", "runs": {run: record}, "claims": [...], "report": path}``; a run
         is the preset's name, or ``"<preset>/r<i>"`` with several realisations.
 
     Raises:
-        ConfigError: unknown campaign or preset, bad override, or a folder holding another
-            configuration; raised before any run starts.
+        ConfigError: unknown campaign or preset, bad override, a name in ``only`` that is
+            not a planned run, or a folder holding another configuration; raised before any
+            run starts.
     """
     say = log or (lambda text: print(text, file=sys.stderr, flush=True))
     if name not in CAMPAIGNS:
@@ -145,6 +150,8 @@ def run_campaign(
     root = Path(out)
     presets_of = names
     configs = plan_configs(names, duration, overrides, realisations)
+    if only is not None:
+        configs = _only(configs, only)
     names = list(configs)
     plans = {p: plan_run(root / p, configs[p]) for p in names}
     root.mkdir(parents=True, exist_ok=True)
@@ -184,6 +191,21 @@ def run_campaign(
 
         data["published"] = str(publish_campaign(root, publish))
     return data
+
+
+def _only(configs: dict[str, Any], only: Sequence[str]) -> dict[str, Any]:
+    """The planned runs named in ``only``, in the plan's order; a ConfigError for a name
+    that is not planned (it lists the planned ones)."""
+    wanted = [str(r).strip() for r in only if str(r).strip()]
+    unknown = [r for r in wanted if r not in configs]
+    if unknown or not wanted:
+        raise ConfigError(
+            f"--only names {', '.join(unknown) or 'no run'}, which this campaign does not "
+            f"plan; planned: {', '.join(configs)}",
+            "only",
+            ",".join(map(str, only)),
+        )
+    return {r: c for r, c in configs.items() if r in wanted}
 
 
 def _skipped(preset: str, root: Path, analyze: bool) -> dict[str, Any]:
