@@ -310,6 +310,9 @@ def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None
     report = Path(result["report"]).read_text()
     assert "campaign_fig8.png" in report
     assert "D9/figures/analysis_window_scan.png" in report
+    for name in ("analysis_correlation.png", "analysis_slope.png"):  # Figs. 9/10 and 18
+        assert f"D9/figures/{name}" in report
+        assert (tmp_path / "part" / "figures" / f"D9_figures_{name}").exists()
     # a published part keeps each preset's Fig. 8 curves, and a combined report draws Fig. 8
     from poregrain.campaign.publish import combine_published, read_series
 

@@ -63,6 +63,8 @@ SERIES_POINTS = 4000
 #: every run's time series, as the report links them)
 RUN_FIGURES = (
     "timeseries.png",
+    "analysis_correlation.png",
+    "analysis_slope.png",
     "analysis_window_scan.png",
     "analysis_transfer.png",
     "analysis_profiles.png",

@@ -154,6 +154,8 @@ def write_report(
         first = p == p.split("/")[0] or p.endswith("/r1")  # one realisation's figures
         for name, title in (
             ("timeseries.png", "time series"),
+            ("analysis_correlation.png", "P̄ with dΦ̄/dt and with Φ̄ (Figs. 9, 10)"),
+            ("analysis_slope.png", "P extremum vs −dΦ̄/dt (Fig. 18)"),
             ("analysis_window_scan.png", "window scan"),
             ("analysis_transfer.png", "transfer function P̄ ← −dΦ̄/dt"),
             ("analysis_profiles.png", "profiles vs Eq. 36 (Fig. 19)"),
