@@ -397,6 +397,42 @@ def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
     assert verdict({**full, "holds": "not evaluated"}) == "**not evaluated**"
 
 
+def test_combine_fills_the_claims_table_of_a_doc(finished, tmp_path: Path, capsys) -> None:
+    """``--combine … --doc`` replaces the table between the markers and keeps the rest."""
+    from poregrain.campaign.publish import CLAIMS_BEGIN, CLAIMS_END
+    from poregrain.cli import main
+
+    out, _ = finished
+    part = tmp_path / "part"
+    campaign.run_campaign(
+        "table1", out, duration=DURATION, presets=list(PRESETS), overrides=TINY, log=_quiet,
+        report_only=True, publish=part,
+    )  # fmt: skip
+    doc = tmp_path / "docs" / "repro.md"
+    doc.parent.mkdir()
+    doc.write_text(f"# Title\n\nkept above\n{CLAIMS_BEGIN}\nold table\n{CLAIMS_END}\nkept below\n")
+    combined = tmp_path / "docs" / "all"
+    args = ["campaign", "table1", "--combine", str(part), "--out", str(combined)]
+    assert main([*args, "--doc", str(doc)]) == 0
+    text = doc.read_text()
+    assert "old table" not in text
+    assert text.startswith("# Title\n\nkept above\n") and text.endswith(
+        f"{CLAIMS_END}\nkept below\n"
+    )
+    assert "From [`all/report.md`](all/report.md), written " in text
+    table = [line for line in text.splitlines() if line.startswith("|")]
+    report = (combined / "report.md").read_text().splitlines()
+    assert table[0] == "| claim | runs | paper | ours | holds | judged |"
+    assert table[1] == "|---|---|---|---|---|---|"
+    assert all(row in report for row in table) and len(table) == 2 + 7  # header, rule, claims
+    bare = tmp_path / "bare.md"
+    bare.write_text("no markers\n")
+    elsewhere = tmp_path / "elsewhere"
+    assert main([*args[:-1], str(elsewhere), "--doc", str(bare)]) == 2
+    assert "has no claims section to fill" in capsys.readouterr().err
+    assert not elsewhere.exists() and bare.read_text() == "no markers\n"  # refused first
+
+
 def test_trim_analysis_keeps_counts_and_the_first_events() -> None:
     from poregrain.campaign.publish import MAX_EVENTS, trim_analysis
 

@@ -44,9 +44,18 @@ def _campaign_command(args: argparse.Namespace) -> int:
         except ValueError:
             raise ValueError(f"--workers must be a whole number, not {args.workers!r}") from None
         if args.combine:
-            from poregrain.campaign.publish import combine_published, verdict
+            from poregrain.campaign.publish import (
+                check_claims_doc,
+                combine_published,
+                fill_claims,
+                verdict,
+            )
 
+            if args.doc:
+                check_claims_doc(args.doc)  # (before writing anything)
             path = combine_published(args.combine, args.out, name=args.name)
+            if args.doc:
+                print(f"claims table: {fill_claims(args.doc, path)}")
             for claim in json.loads((path.parent / "claims.json").read_text())["claims"]:
                 print(f"{verdict(claim).replace('**', '')}:  {claim['claim']}")
             print(f"report: {path}")
@@ -93,7 +102,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="KEY=VALUE",
         help="override for every run, e.g. --set layer.rows=6 (repeatable)",
     )
-    p.add_argument("--doc", help="also write the report there, e.g. docs/reproduction.md")
+    p.add_argument(
+        "--doc",
+        help="also write the report there; with --combine: replace the claims table "
+        "between that file's marker lines (docs/reproduction.md has them)",
+    )
     p.add_argument(
         "--realisations",
         default="1",

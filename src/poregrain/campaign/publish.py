@@ -42,8 +42,12 @@ from poregrain.json_data import write_json
 
 __all__ = [
     "ANALYSES",
+    "CLAIMS_BEGIN",
+    "CLAIMS_END",
     "SERIES",
+    "check_claims_doc",
     "combine_published",
+    "fill_claims",
     "publish_campaign",
     "read_series",
     "trim_analysis",
@@ -370,7 +374,7 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
         f"every preset of the claim has at least {MIN_REALISATIONS} realisations; until then "
         "it is marked partial.",
         "",
-        "| claim | runs | paper | ours | holds | judged |",
+        CLAIMS_HEADER,
         "|---|---|---|---|---|---|",
     ]
     for c in combined["claims"]:
@@ -407,3 +411,68 @@ def _judged(row: Mapping[str, Any], runs: Mapping[str, Any]) -> str:
     if runs[run]["source"] == row["source"]:
         return "analysis"
     return f"no: superseded by {runs[run]['source']}"
+
+
+#: the header row of a combined report's claims table
+CLAIMS_HEADER = "| claim | runs | paper | ours | holds | judged |"
+
+#: the lines of a markdown file between which ``campaign --combine … --doc FILE`` writes
+#: the combined claims table (docs/reproduction.md has them)
+CLAIMS_BEGIN = "<!-- combined claims: begin (poregrain campaign --combine … --doc) -->"
+CLAIMS_END = "<!-- combined claims: end -->"
+
+
+def fill_claims(doc: str | os.PathLike, report: str | os.PathLike) -> Path:
+    """Copy the claims table of a combined ``report`` (``report.md`` of
+    :func:`combine_published`) into ``doc``, between the lines :data:`CLAIMS_BEGIN` and
+    :data:`CLAIMS_END`; the rest of ``doc`` is left as it is.
+
+    Returns:
+        The path of ``doc``.
+
+    Raises:
+        ConfigError: ``doc`` cannot be read, or lacks the two marker lines (in this order).
+    """
+    doc, report = Path(doc), Path(report)
+    text, lines, begin, end = _claims_section(doc)
+    rows = report.read_text().splitlines()
+    start = rows.index(CLAIMS_HEADER)
+    stop = next((i for i in range(start, len(rows)) if not rows[i].startswith("|")), len(rows))
+    link = _rel(report, doc.parent)
+    table = [f"From [`{link}`]({link}), written {_written(rows)}:", "", *rows[start:stop]]
+    new = lines[: begin + 1] + table + lines[end:]
+    doc.write_text("\n".join(new) + ("\n" if text.endswith("\n") else ""))
+    return doc
+
+
+def check_claims_doc(doc: str | os.PathLike) -> None:
+    """Raise the ConfigError :func:`fill_claims` would raise for ``doc``, before any work."""
+    _claims_section(Path(doc))
+
+
+def _claims_section(doc: Path) -> tuple[str, list[str], int, int]:
+    """(text, lines, index of the begin marker, index of the end marker) of ``doc``."""
+    try:
+        text = doc.read_text()
+    except OSError as err:
+        raise ConfigError(f"cannot read {doc} ({err.strerror})", "doc", str(doc)) from None
+    lines = text.splitlines()
+    try:
+        begin = lines.index(CLAIMS_BEGIN)
+        end = lines.index(CLAIMS_END, begin + 1)
+    except ValueError:
+        raise ConfigError(
+            f"{doc} has no claims section to fill: put the lines {CLAIMS_BEGIN!r} and "
+            f"{CLAIMS_END!r} where the table goes",
+            "doc",
+            str(doc),
+        ) from None
+    return text, lines, begin, end
+
+
+def _written(rows: Sequence[str]) -> str:
+    """The time stamp in a combined report's 'Written … by' line."""
+    for row in rows:
+        if row.startswith("Written "):
+            return row.split(" ")[1]
+    return "(unknown)"
