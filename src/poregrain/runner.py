@@ -204,6 +204,23 @@ def pore_fluid(section: Mapping[str, Any]) -> Any:
     return build(CONSTRUCTORS["fluid"], section)
 
 
+def snapshot_schedule(run: Mapping[str, Any]) -> Any:
+    """When a run writes field snapshots: every ``run.snapshot_interval``, and inside the
+    window ``run.snapshot_burst_start`` … ``snapshot_burst_end`` [s] (when it is not empty)
+    also every ``run.snapshot_burst_interval``. Snapshots are output only: a window does not
+    change the trajectory (``tests/test_snapshot_burst.py``)."""
+    from .schedules import SpecifiedTimes, TimeInterval
+
+    every = TimeInterval(run["snapshot_interval"])
+    start, end = float(run["snapshot_burst_start"]), float(run["snapshot_burst_end"])
+    if end <= start:
+        return every
+    n = int(math.floor((end - start) / float(run["snapshot_burst_interval"]) * (1 + 1e-12)))
+    return every | SpecifiedTimes(
+        start + k * float(run["snapshot_burst_interval"]) for k in range(n + 1)
+    )
+
+
 def _time_step_watch(ts: dict, info: dict, say: Callable[[str], None]) -> dict[str, float]:
     """How the time step fared against the stress the contacts carried (the top wall's
     ``normal_stress``): its 99th percentile and the step's effective safety there and at the
@@ -425,7 +442,7 @@ def run_case(
     writer = HDF5Writer(
         out / "output.h5",
         schedule=TimeInterval(run["output_interval"]),
-        snapshot_schedule=TimeInterval(run["snapshot_interval"]),
+        snapshot_schedule=snapshot_schedule(run),
         config=meta,
         seed=run["seed"],
         summary=False,

@@ -214,7 +214,25 @@ def _cross_checks(values: Mapping[str, Mapping[str, Any]]) -> list[ConfigError]:
                 f"0 or <= {show_value(run['duration'])} [s]",
             )
         )
+    start, end = run["snapshot_burst_start"], run["snapshot_burst_end"]
+    frames = (end - start) / run["snapshot_burst_interval"]
+    if end > start and frames > MAX_BURST_SNAPSHOTS:
+        problems.append(
+            ConfigError(
+                f"the snapshot window {show_value(start)}…{show_value(end)} s at "
+                f"run.snapshot_burst_interval = {show_value(run['snapshot_burst_interval'])} s "
+                f"holds {frames:.0f} snapshots; allowed: at most {MAX_BURST_SNAPSHOTS} "
+                "(narrow the window or widen the interval)",
+                "run.snapshot_burst_interval",
+                run["snapshot_burst_interval"],
+                f">= {show_value((end - start) / MAX_BURST_SNAPSHOTS)} [s]",
+            )
+        )
     return problems
+
+
+#: most snapshots a dense-snapshot window may add (``run.snapshot_burst_*``)
+MAX_BURST_SNAPSHOTS = 10000
 
 
 def _check_layer(

@@ -101,6 +101,21 @@ _RUN = TableSchema(
             "s",
         ),
         _positive("snapshot_interval", 5e-3, "simulated time between field snapshots", "s"),
+        _nonneg(
+            "snapshot_burst_start",
+            0.0,
+            "start of a window of extra, denser snapshots (e.g. around an event found in an "
+            "earlier run of the same configuration and seed: the rerun follows the same "
+            "trajectory); no window while snapshot_burst_end <= snapshot_burst_start",
+            "s",
+        ),
+        _nonneg("snapshot_burst_end", 0.0, "end of the dense-snapshot window", "s"),
+        _positive(
+            "snapshot_burst_interval",
+            1e-4,
+            "simulated time between snapshots inside the window (at most 10000 in it)",
+            "s",
+        ),
         _f(
             "steady_from",
             0.5,
