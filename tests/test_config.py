@@ -624,6 +624,9 @@ def _valid_config(draw: st.DrawFn) -> dict[str, Any]:
     run = data.get("run", {})
     if run.get("dt", 0.0) > run.get("duration", 0.02):
         run["dt"] = 0.0
+    start, end = run.get("snapshot_burst_start", 0.0), run.get("snapshot_burst_end", 0.0)
+    if end > start and (end - start) / run.get("snapshot_burst_interval", 1e-4) > 1e4:
+        run["snapshot_burst_interval"] = (end - start) / 5e3  # within the 10000 allowed
     loading = data.get("loading", {})
     kind = loading.get("kind", "velocity")
     if kind != "velocity":  # the kind's own requirements (walls/loading.py)
