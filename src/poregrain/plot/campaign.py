@@ -162,7 +162,8 @@ def draw_fig8(path: Path, columns: Sequence[tuple[str, Mapping[str, Any]]]) -> P
             ax.plot(t[1:], np.asarray(series[key], dtype=float)[1:], lw=0.6)
             ax.set_ylabel(label, fontsize=8)
             ax.tick_params(labelsize=7)
-        axes[0, col].set_title(f"{run} (rate: {series['rate_source']})", fontsize=8)
+        source = str(series["rate_source"]).split(" (")[0]  # the window, without its reason
+        axes[0, col].set_title(f"{run}\nrate: {source}", fontsize=8)
         axes[-1, col].set_xlabel("t [s]")
     return save(fig, path, dpi=100)
 
