@@ -213,12 +213,11 @@ def snapshot_schedule(run: Mapping[str, Any]) -> Any:
 
     every = TimeInterval(run["snapshot_interval"])
     start, end = float(run["snapshot_burst_start"]), float(run["snapshot_burst_end"])
+    step = float(run["snapshot_burst_interval"])
     if end <= start:
         return every
-    n = int(math.floor((end - start) / float(run["snapshot_burst_interval"]) * (1 + 1e-12)))
-    return every | SpecifiedTimes(
-        start + k * float(run["snapshot_burst_interval"]) for k in range(n + 1)
-    )
+    n = math.floor((end - start) / step * (1 + 1e-12))  # (end itself despite round-off)
+    return every | SpecifiedTimes(start + k * step for k in range(n + 1))
 
 
 def _time_step_watch(ts: dict, info: dict, say: Callable[[str], None]) -> dict[str, float]:

@@ -360,7 +360,6 @@ def _rel(path: str | os.PathLike, base: Path) -> str:
 
 
 def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
-    from poregrain.campaign.report import _md
 
     lines = [
         f"# Campaign `{combined['name']}` combined from {len(combined['sources'])} published parts",
@@ -374,18 +373,8 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
         f"every preset of the claim has at least {MIN_REALISATIONS} realisations; until then "
         "it is marked partial.",
         "",
-        CLAIMS_HEADER,
-        "|---|---|---|---|---|---|",
+        *_claims_table(combined["claims"]),
     ]
-    for c in combined["claims"]:
-        runs = ", ".join(c["runs"])
-        holds = verdict(c)
-        if c["missing"] and c["holds"] != "not evaluated":
-            runs += f" (missing: {', '.join(c['missing'])})"
-        lines.append(
-            f"| {c['claim']} | {runs} | {c['paper']} | {_md(c['ours'])} | {holds} | "
-            f"{_md(c['source'])} |"
-        )
     for figure in combined.get("figures", []):
         lines += ["", f"![{Path(figure).stem}]({figure})"]
     lines += ["", "## Runs", "", "| run | source | stop | simulated [s] | wall [s] | judged |",
@@ -397,6 +386,22 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
             f"{row.get('simulated_time') or '—'} | "
             f"{'—' if wall is None else f'{float(wall):.0f}'} | "
             f"{_judged(row, combined['runs'])} |"
+        )
+    return lines
+
+
+def _claims_table(claims: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The combined claims table's markdown lines: header, rule and one row per claim."""
+    from poregrain.campaign.report import _md
+
+    lines = [CLAIMS_HEADER, "|---|---|---|---|---|---|"]
+    for c in claims:
+        runs = ", ".join(c["runs"])
+        if c["missing"] and c["holds"] != "not evaluated":
+            runs += f" (missing: {', '.join(c['missing'])})"
+        lines.append(
+            f"| {c['claim']} | {runs} | {c['paper']} | {_md(c['ours'])} | {verdict(c)} | "
+            f"{_md(c['source'])} |"
         )
     return lines
 
@@ -435,11 +440,10 @@ def fill_claims(doc: str | os.PathLike, report: str | os.PathLike) -> Path:
     """
     doc, report = Path(doc), Path(report)
     text, lines, begin, end = _claims_section(doc)
-    rows = report.read_text().splitlines()
-    start = rows.index(CLAIMS_HEADER)
-    stop = next((i for i in range(start, len(rows)) if not rows[i].startswith("|")), len(rows))
+    combined = json.loads((report.parent / "claims.json").read_text())
     link = _rel(report, doc.parent)
-    table = [f"From [`{link}`]({link}), written {_written(rows)}:", "", *rows[start:stop]]
+    table = [f"From [`{link}`]({link}), written {combined['written']}:", ""]
+    table += _claims_table(combined["claims"])
     new = lines[: begin + 1] + table + lines[end:]
     doc.write_text("\n".join(new) + ("\n" if text.endswith("\n") else ""))
     return doc
@@ -468,11 +472,3 @@ def _claims_section(doc: Path) -> tuple[str, list[str], int, int]:
             str(doc),
         ) from None
     return text, lines, begin, end
-
-
-def _written(rows: Sequence[str]) -> str:
-    """The time stamp in a combined report's 'Written … by' line."""
-    for row in rows:
-        if row.startswith("Written "):
-            return row.split(" ")[1]
-    return "(unknown)"
