@@ -33,6 +33,25 @@ def test_plot_timeseries(tmp_path, fluid):
     assert _is_png(out)
 
 
+def test_rate_panel_shows_the_analysis_rate(tmp_path):
+    """Panel (b) draws the windowed rate the analysis correlates with P̄, named by its
+    window; ``smooth`` switches back to the smoothed derivative."""
+    from poregrain.analysis.measures import porosity_rate
+    from poregrain.analysis.run_parameters import run_config, run_parameters
+    from poregrain.write.hdf5 import read_timeseries
+
+    make_run(tmp_path, fluid=True, steps=200, snapshot_every=50)
+    ts = read_timeseries(tmp_path)
+    expected, source = porosity_rate(ts, "window", params=run_parameters(run_config(tmp_path), ts))
+    ax = plot_timeseries(tmp_path).axes[1]
+    line = ax.get_lines()[1]  # behind it, the model's one-solve rate
+    assert line.get_label() == source.split(" (")[0] and line.get_label().startswith("window")
+    np.testing.assert_allclose(line.get_ydata(), expected)
+    smoothed = plot_timeseries(tmp_path, smooth=1e-6).axes[1].get_lines()[1]
+    assert smoothed.get_label() == "smoothed"
+    assert not np.allclose(smoothed.get_ydata(), expected)
+
+
 @pytest.mark.parametrize("fluid", [True, False])
 def test_plot_snapshot(tmp_path, fluid):
     make_run(tmp_path, fluid=fluid, steps=100, snapshot_every=50)

@@ -26,6 +26,25 @@ def _snapshot_times(directory: str | os.PathLike) -> np.ndarray:
         return np.array([snaps[n].attrs["time"] for n in sorted(snaps)], dtype=float)
 
 
+def _rate(
+    directory: str | os.PathLike, ts: dict[str, Any], time: np.ndarray, smooth: float | None
+) -> tuple[np.ndarray, str]:
+    """dΦ̄/dt [1/s] for panel (b) and its legend label."""
+    if smooth is None:
+        from poregrain.analysis.measures import porosity_rate
+        from poregrain.analysis.run_parameters import run_config, run_parameters
+        from poregrain.write.readers import find_output
+
+        try:
+            params = run_parameters(run_config(find_output(directory).parent), ts)
+        except (OSError, KeyError, ValueError, TypeError):
+            params = None
+        if params is not None:
+            rate, source = porosity_rate(ts, "window", params=params)
+            return rate, source.split(" (")[0]
+    return smoothed_derivative(time, ts["porosity"], smooth), "smoothed"
+
+
 def plot_timeseries(
     directory: str | os.PathLike,
     out: str | os.PathLike | None = None,
@@ -38,8 +57,11 @@ def plot_timeseries(
 ) -> Any:
     """Stacked panels of the system averages against time [s].
 
-    Panels, top to bottom: mean porosity Φ̄(t); its rate dΦ̄/dt [1/s], the derivative of Φ̄
-    after a centred moving average over ``smooth`` seconds (the model's instantaneous
+    Panels, top to bottom: mean porosity Φ̄(t); its rate dΦ̄/dt [1/s], by default the rate
+    the analysis correlates with P̄ — the change of Φ̄ over the window of
+    :func:`poregrain.analysis.drained.default_window` (2.78 τ1 of a drained layer; 1e-3 s
+    without a drainage time), named in the legend — or, with ``smooth``, the derivative of
+    Φ̄ after a centred moving average over ``smooth`` seconds (the model's one-solve
     ``porosity_rate``, when stored, is drawn faintly behind it); mean excess pore pressure
     P̄(t) [MPa], only if the run has fluid; apparent friction μ_a = τ/σ_n(t), with μ_a = 0
     dashed (below it the layer is liquefied, section 5.1); then any ``extra`` diagnostics.
@@ -49,7 +71,8 @@ def plot_timeseries(
         directory: run folder holding ``output.h5`` (or the file itself).
         out: image path to save the figure to (format from the suffix); default not
             saved (``fig.savefig(path)`` later, or :func:`poregrain.plot.plot_run`).
-        smooth: smoothing width of the derivative [s]; default 2 % of the run.
+        smooth: smoothing width of the derivative [s]; default the analysis's rate window
+            (2 % of the run where the folder has no configuration to derive it from).
         invert_pressure: draw P̄ increasing downwards, as in the paper's Figs. 11, 13, 16.
         mark_snapshots: mark the snapshot times (up to 26 of them).
         extra: further diagnostics to add as panels, e.g. ``("wall_height",)``.
@@ -83,12 +106,11 @@ def plot_timeseries(
         if name == "porosity_derivative":
             if "porosity_rate" in ts:
                 ax.plot(time, ts["porosity_rate"], color="0.75", lw=0.6, label="model")
-            rate = smoothed_derivative(time, ts["porosity"], smooth)
-            ax.plot(time, rate, color="C0", lw=1.2, label="smoothed")
+            rate, label = _rate(directory, ts, time, smooth)
+            ax.plot(time, rate, color="C0", lw=1.2, label=label)
             ax.axhline(0.0, color="0.5", lw=0.6, ls=":")
             ax.set_ylabel(LABELS["porosity_rate"][0])
-            if "porosity_rate" in ts:
-                ax.legend(loc="upper right", fontsize=7, frameon=False)
+            ax.legend(loc="upper right", fontsize=7, frameon=False)
             continue
         label, scale = LABELS.get(name, (name, 1.0))
         colour = {"pressure_mean": "C2", "friction": "C0"}.get(name, "C0")
