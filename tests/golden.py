@@ -3,6 +3,10 @@
 execution mode (serial, two-region, team), saved before the stepping refactor of
 2026-12-16 and compared bit for bit by ``tests/test_golden.py``.
 
+The layer and the steps are the same on every CPU: the arrays that enter the dynamics go
+through the C library (:mod:`poregrain.libm`), not NumPy's run-time SIMD ufuncs, which
+made an AVX-512 machine prepare a different layer from the same seed until 2026-12-20.
+
 Regenerate only for an intended change of the arithmetic (and say so in the commit):
 ``python tests/golden.py --write``.
 """

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .libm import power
+
 FREE, BOTTOM_WALL, TOP_WALL = 0, 1, 2
 
 
@@ -56,7 +58,7 @@ class GrainState:
             raise ValueError(
                 f"grain blocks {self.n_free}+{self.n_bottom}+{self.n_top} != {n} radii"
             )
-        self.volume = 4.0 / 3.0 * np.pi * self.radius**3
+        self.volume = 4.0 / 3.0 * np.pi * power(self.radius, 3)
         self.mass = self.density * self.volume
         self.inertia = 0.4 * self.mass * self.radius**2
         self.inv_mass = np.zeros(n)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..libm import power
 from ..state import Box, GrainState
 
 
@@ -85,7 +86,7 @@ def loose_packing(
         pos, np.zeros_like(pos), np.zeros(pos.shape[0]), radius, n_free, columns, columns, density
     )
     r = radius[:n_free]
-    thickness = float((4.0 / 3.0 * r**3).sum() / (r**2).sum())
+    thickness = float((4.0 / 3.0 * power(r, 3)).sum() / (r**2).sum())
     return state, Box(length, 0.0, float(y_top), thickness)
 
 
