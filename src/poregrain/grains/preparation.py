@@ -44,9 +44,9 @@ from ..walls.shear_walls import ShearWalls
 from .hertz_mindlin import HertzMindlin
 from .packing import layer_porosity, loose_packing
 
-#: 2 (2026-12-20): masses and the layer thickness through the C library's pow (:mod:`poregrain.libm`),
-#: so that a seed prepares the same layer on every CPU; layers cached by version 1 on
-#: AVX-512 machines differ and are prepared again.
+#: 2 (2026-12-20): masses and the layer thickness through the C library's pow
+#: (:mod:`poregrain.libm`), so that a seed prepares the same layer on every CPU; layers
+#: cached by version 1 on AVX-512 machines differ and are prepared again.
 PREPARATION_VERSION = 2
 
 
