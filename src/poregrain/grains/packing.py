@@ -85,9 +85,13 @@ def loose_packing(
     state = GrainState(
         pos, np.zeros_like(pos), np.zeros(pos.shape[0]), radius, n_free, columns, columns, density
     )
-    r = radius[:n_free]
-    thickness = float((4.0 / 3.0 * power(r, 3)).sum() / (r**2).sum())
-    return state, Box(length, 0.0, float(y_top), thickness)
+    return state, Box(length, 0.0, float(y_top), layer_thickness(radius[:n_free]))
+
+
+def layer_thickness(radius: np.ndarray) -> float:
+    """Out-of-plane thickness [m] that makes the discs' area × thickness the spheres' volume:
+    Σ (4/3) r³ / Σ r² over the free grains' radii [m] (cubes through the C library)."""
+    return float((4.0 / 3.0 * power(radius, 3)).sum() / (radius**2).sum())
 
 
 def layer_porosity(state: GrainState, box: Box) -> float:

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ..grains.packing import grain_diameters, wall_row
+from ..grains.packing import grain_diameters, layer_thickness, wall_row
 from ..state import Box, GrainState
 
 
@@ -70,6 +70,4 @@ def uniform_suspension(
     state = GrainState(
         pos, np.zeros_like(pos), np.zeros(pos.shape[0]), radius, n_free, columns, columns, density
     )
-    r = radius[:n_free]
-    thickness = float((4.0 / 3.0 * r**3).sum() / (r**2).sum())
-    return state, Box(length, 0.0, top, thickness)
+    return state, Box(length, 0.0, top, layer_thickness(radius[:n_free]))
