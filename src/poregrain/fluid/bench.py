@@ -18,6 +18,7 @@ from poregrain.fluid import layout as K
 from poregrain.fluid.field import pack_parameters
 from poregrain.fluid.pore_fluid import PoreFluid
 from poregrain.fluid.step import fluid_init, fluid_step
+from poregrain.grains.packing import layer_thickness
 from poregrain.libm import power
 
 
@@ -43,7 +44,7 @@ def synthetic_layer(n_free=1680, nx=12, ny=35, seed=0):
     n = len(pos)
     radius = 0.5 * a * rng.uniform(0.8, 1.2, n)
     volume = 4.0 / 3.0 * np.pi * power(radius, 3)
-    h = volume[:n_free].sum() / (np.pi * radius[:n_free] ** 2).sum()
+    h = layer_thickness(radius[:n_free])
     return dict(pos=pos, vel=np.zeros((n, 2)), radius=radius, volume=volume, n_free=n_free,
                 n_bottom=mx, Lx=mx * a, y_bottom=0.0, y_top=my * a, thickness=h)  # fmt: skip
 
