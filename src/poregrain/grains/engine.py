@@ -102,17 +102,21 @@ def spring_stiffness_gain(ks, overlap, rate, dt, s):
 
 @njit(inline="always")
 def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, out,
-                 energy):  # fmt: skip
+                 energy, audit):  # fmt: skip
     """The pair loop: forces and torques of pairs ``lo:hi`` (Eqs. 4–7, `hertz_mindlin`) added
     into ``out`` (N, 3); updates their springs Δs. Returns (pairs overlapping beyond the
-    limit, the last of them or -1). With a non-empty ``energy`` (the audit, serial only) it
-    adds what the contacts dissipate this step [J] — the normal damping, (F_n − F_elastic)
-    dξ/dt Δt, and the sliding, |F_t| times the slip the Coulomb cap removed from Δs — and
-    the energy ½ (k̃_s(ξ) − k̃_s(ξ − ξ̇Δt)) Δs² the held tangential spring gains as its
-    stiffness changes.
+    limit, the last of them or -1). With ``audit`` (a constant at every call site: the
+    audit, serial only) it adds to ``energy`` what the contacts dissipate this step [J] —
+    the normal damping, (F_n − F_elastic) dξ/dt Δt, and the sliding, |F_t| times the slip
+    the Coulomb cap removed from Δs — and the energy ½ (k̃_s(ξ) − k̃_s(ξ − ξ̇Δt)) Δs² the
+    held tangential spring gains as its stiffness changes.
 
     The loop is written out here rather than behind a per-pair helper returning a flag:
-    Numba generated ~3× slower code for that form (measured: 76 vs 26 ns per grain)."""
+    Numba generated ~3× slower code for that form (measured: 76 vs 26 ns per grain). The
+    audit is a literal flag, not a test of ``energy``'s size inside the loop: the audit's
+    stores in the loop body, even never taken, cost the pair loop ~45 % and the integration
+    loop ~10× (measured on the bench layer), so each caller branches once and inlines a
+    loop with the audit compiled out."""
     mode = ip[I_DAMPING]
     length = rp[R_LENGTH]
     half = 0.5 * length
@@ -120,7 +124,6 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
     limit = rp[R_OVERLAP_LIMIT]
     flags = 0
     bad = -1
-    audit = energy.shape[0] > 0
     for p in range(lo, hi):
         i = pair_i[p]
         j = pair_j[p]
@@ -177,8 +180,12 @@ def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, d
     """Serial contact forces and torques of all ``m`` pairs, accumulated into ``force``
     (N, 3), which the integrator leaves zeroed; the audit's dissipation into ``energy`` when
     it is not empty. Returns (status, pair)."""
-    flags, bad = block_forces(0, m, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
-                              dt, force, energy)  # fmt: skip
+    if energy.shape[0] > 0:
+        flags, bad = block_forces(0, m, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
+                                  dt, force, energy, True)  # fmt: skip
+    else:
+        flags, bad = block_forces(0, m, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
+                                  dt, force, energy, False)  # fmt: skip
     if flags > 0:
         return OVERLAP, bad
     return OK, -1
@@ -194,7 +201,7 @@ def pair_forces_blocks(pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, 
     no_audit = acc[0, 0, :0]  # an empty float view: the audit runs serial only
     for b in prange(nb):
         f, _ = block_forces(bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j, spring,
-                            pconst, rp, ip, dt, acc[b], no_audit)  # fmt: skip
+                            pconst, rp, ip, dt, acc[b], no_audit, False)  # fmt: skip
         flags += f
     if flags > 0:
         return OVERLAP, -1
@@ -229,14 +236,15 @@ def wall_sums(force, n_free, n_bottom, n, wall):
 
 @njit(inline="always")
 def integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, dt, length,
-                    energy):  # fmt: skip
+                    energy, audit):  # fmt: skip
     """Symplectic Euler for free grain g (Eqs. 8–9) with contact force and torque
     ``force[g]`` and the fluid force ``ext[g]``; zeroes ``force[g]``; returns |disp|².
 
-    With a non-empty ``energy`` (the audit) it adds each force's work on the grain [J] over
-    the mean of the velocities before and after the kick, v̄ = (v_n + v*)/2 with
-    v* = v_n + a Δt, and the drag's ½m(v_{n+1}² − v*²): their sum is the grain's change of
-    kinetic energy, exactly in exact arithmetic (½m(v*² − v_n²) = m a·v̄ Δt)."""
+    With ``audit`` (a literal flag, see `block_forces`) it adds to ``energy`` each force's
+    work on the grain [J] over the mean of the velocities before and after the kick,
+    v̄ = (v_n + v*)/2 with v* = v_n + a Δt, and the drag's ½m(v_{n+1}² − v*²): their sum
+    is the grain's change of kinetic energy, exactly in exact arithmetic
+    (½m(v*² − v_n²) = m a·v̄ Δt)."""
     im = inv_mass[g]
     ax = (force[g, 0] + ext[g, 0]) * im + rp[R_GX]
     ay = (force[g, 1] + ext[g, 1]) * im + rp[R_GY]
@@ -252,7 +260,7 @@ def integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
     vel[g, 0] = vx
     vel[g, 1] = vy
     omega[g] = sw * drag
-    if energy.shape[0] > 0:
+    if audit:
         mx = 0.5 * (vx0 + sx) * dt
         my = 0.5 * (vy0 + sy) * dt
         energy[E_WORK_CONTACTS] += force[g, 0] * mx + force[g, 1] * my
@@ -365,6 +373,24 @@ def step_status(bad, d2max, d2w, pos, n_free, lo, hi, wall, rp):
     return OK, -1
 
 
+@njit(inline="always")
+def integrate_free(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, dt, length, lo,
+                   hi, n_free, energy, audit):  # fmt: skip
+    """`integrate_grain` over the free grains; returns (max |disp|², some grain outside
+    (lo, hi)). ``audit``: a literal flag (see `block_forces`)."""
+    d2max = 0.0
+    bad = False
+    for g in range(n_free):
+        d2 = integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp,
+                             dt, length, energy, audit)  # fmt: skip
+        if d2 > d2max:
+            d2max = d2
+        y = pos[g, 1]
+        if not (y > lo and y < hi):
+            bad = True
+    return d2max, bad
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt,
               energy):  # fmt: skip
@@ -380,16 +406,12 @@ def integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, 
     wall_sums(force, n_free, n_bottom, n, wall)
     lo = rp[R_Y_LOW]
     hi = wall[W_Y_TOP] + rp[R_Y_MARGIN]
-    d2max = 0.0
-    bad = False
-    for g in range(n_free):
-        d2 = integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp,
-                             dt, length, energy)  # fmt: skip
-        if d2 > d2max:
-            d2max = d2
-        y = pos[g, 1]
-        if not (y > lo and y < hi):
-            bad = True
+    if energy.shape[0] > 0:
+        d2max, bad = integrate_free(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
+                                    rp, dt, length, lo, hi, n_free, energy, True)  # fmt: skip
+    else:
+        d2max, bad = integrate_free(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
+                                    rp, dt, length, lo, hi, n_free, energy, False)  # fmt: skip
     d2w = move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length)
     if energy.shape[0] > 0:
         energy[E_WORK_WALLS] += wall_work(vel, wall, n_free, n_bottom, n) * dt
@@ -469,7 +491,7 @@ def sum_integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, ext, d
             continue
         force[g, 2] = tq
         d2buf[g] = integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
-                                   rp, dt, length, no_audit)  # fmt: skip
+                                   rp, dt, length, no_audit, False)  # fmt: skip
         y = pos[g, 1]
         if not (y > lo and y < hi):
             nbad += 1

@@ -90,7 +90,7 @@ def team_pairs(b, bounds, touch, pos, vel, omega, p, rp, ip, dt, acc, n_free, sl
     no_audit = out[0, :0]  # an empty float view: the energy audit runs serial only
     flags, _ = engine.block_forces(bounds[b], bounds[b + 1], pos, vel, omega, p.pair_i,
                                    p.pair_j, p.spring, p.pconst, rp, ip, dt, out,
-                                   no_audit)  # fmt: skip
+                                   no_audit, False)  # fmt: skip
     slots[b, 0] = flags
 
 
@@ -127,7 +127,7 @@ def team_integrate(g0, g1, acc, touch, g, rp, dt, lo, hi):
         force[k, 1] = fy
         force[k, 2] = tq
         d2 = engine.integrate_grain(k, pos, g.vel, g.omega, g.inv_mass, g.inv_inertia, force,
-                                    g.ext, g.disp, rp, dt, length, g.energy[:0])  # fmt: skip
+                                    g.ext, g.disp, rp, dt, length, g.energy[:0], False)  # fmt: skip
         if d2 > d2max:
             d2max = d2
         y = pos[k, 1]
