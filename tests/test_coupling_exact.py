@@ -124,3 +124,36 @@ def test_grid_scale_force_against_the_continuum(wavelength, grain_force):
 
 def test_transfer_theory_examples():
     assert doctest.testmod(ex, verbose=False).failed == 0
+
+
+@pytest.fixture(scope="module")
+def modulus(layer):
+    """The layer's dry constrained modulus for a 0.02 σ_n step [Pa] (measured 1.61 GPa)."""
+    return ex.dry_modulus(layer, SIGMA)
+
+
+@pytest.mark.parametrize("grain_force", FORCES)
+def test_effective_stress_wall_to_wall_follows_the_wall_force_balance(layer, modulus,
+                                                                       grain_force):  # fmt: skip
+    """The effective-stress coefficient measured as the paper measures it, wall to wall: a
+    load step Δσ_n = 0.04 σ_n with P = 0.02 σ_n held inside (the validation's experiment).
+
+    With undrained walls the fluid pushes the walls themselves (P L_x h each, no force on
+    the grains): α = 1 within 2 %. With drained walls, the validation's (P_b = 0), the
+    outward push lands on grains within the first grid cells and on the walls only in part
+    (the adjoint force's mirror share); α is then the force balance of
+    `held_pressure_alpha`, α = [F_top H + Σ_i F_i (y_i − y_b)]/(P A H) (derivation there),
+    within 2 %. Measured on this layer (H = 12.6 mm): undrained α = 1.003 (both forces);
+    drained central α = 0.762 against 0.768 (fluid on the walls 0, on the grains 1.026 and
+    1.011 P A, centroids 1.6 mm from the wall lines), adjoint 0.832 against 0.831 (walls
+    0.27 and 0.28 P A, grains 0.73 and 0.72 P A, centroids 1.5 mm). The deficit expected
+    from the centroids, 1 − (δ_b + δ_t)/H ≈ 0.75, is what the check α < 0.9 asserts."""
+    undrained = ex.held_pressure_alpha(layer, SIGMA, modulus, grain_force, "undrained")
+    assert undrained["wall_top"] == pytest.approx(1.0, rel=1e-9)
+    assert undrained["alpha"] == pytest.approx(1.0, abs=0.02)
+    drained = ex.held_pressure_alpha(layer, SIGMA, modulus, grain_force, "drained")
+    assert drained["alpha"] == pytest.approx(drained["alpha_forces"], abs=0.02)
+    # the deficit is where the fluid's push lands: not (all) on the walls
+    assert drained["alpha"] < 0.9
+    outward = drained["wall_top"] + drained["grains_top"]
+    assert outward == pytest.approx(1.0, abs=0.05)  # the fluid's total push is about P A

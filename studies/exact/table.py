@@ -1,6 +1,6 @@
 """The numbers of the exact coupled tests (docs/physics.md, "Exact coupled tests"), per fluid
 force on the grains: undrained load sharing, the undamped oscillation's energy, the
-grid-scale transfer table. About a minute on one core::
+effective stress wall to wall, the grid-scale transfer table. About a minute on one core::
 
     .venv/bin/python studies/exact/table.py [--json studies/exact/results/exact.json]
         [--markdown studies/exact/results/exact.md]
@@ -41,6 +41,12 @@ def measure() -> dict:
         for force in FORCES:
             r = ex.oscillation_energy(layer, SIGMA, force, scale=ref["e_osc"], **kw)
             out["oscillation"][f"{force}, {name}"] = r
+    modulus = ex.dry_modulus(layer, SIGMA)
+    out["effective_stress"] = [
+        ex.held_pressure_alpha(layer, SIGMA, modulus, force, walls)
+        for walls in ("undrained", "drained")
+        for force in FORCES
+    ]
     for lam in WAVELENGTHS:
         row = {"wavelength": lam, "theory": ex.transfer_theory(lam)}
         for force in FORCES:
@@ -80,6 +86,21 @@ def markdown(data: dict) -> str:
             f"{_g(r['drift'], 3)} | {_g(r['coupling_residual'], 3)} | "
             f"{_g(r['coupling_residual_own'], 3)} | {_g(r['darcy'], 3)} | "
             f"{r['failed_at'] if r['failed_at'] is not None else '—'} |"
+        )
+    lines += ["", "**Effective stress wall to wall** (Δσ_n = 0.04 σ_n, P = 0.02 σ_n held inside)",
+              ""]  # fmt: skip
+    lines.append(
+        "| walls | force | α wall to wall | α from the forces | fluid on top wall / PA | "
+        "on bottom wall / PA | on grains, top / PA | bottom / PA | centroids from the walls "
+        "[mm] |"
+    )
+    lines.append("|---|---|---|---|---|---|---|---|---|")
+    for r in data["effective_stress"]:
+        lines.append(
+            f"| {r['walls']} | {r['grain_force']} | {r['alpha']:.4f} | "
+            f"{r['alpha_forces']:.4f} | {r['wall_top']:.3f} | {r['wall_bottom']:.3f} | "
+            f"{r['grains_top']:.3f} | {r['grains_bottom']:.3f} | "
+            f"{1e3 * r['centroid_bottom']:.2f}, {1e3 * r['centroid_top']:.2f} |"
         )
     lines += ["", "**Grid scale** (prescribed u_x = U sin κx, square lattice, 2 d grid): force "
               "over the continuum's, measured (theory)", ""]  # fmt: skip

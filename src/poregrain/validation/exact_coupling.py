@@ -348,3 +348,95 @@ def grid_transfer(
         "theory": transfer_theory(wavelength),
         "grains": int(inner.sum()),
     }
+
+
+def dry_modulus(layer, normal_stress: float, step: float = 0.02, settle: int = 5000,
+                steps: int = 20000, chunk: int = 500,
+                contact: HertzMindlin | None = None) -> float:  # fmt: skip
+    """The layer's constrained modulus M = Δσ_n/Δε [Pa], wall to wall, for a dry load step
+    ``step``·σ_n0 (σ_n0 = ``normal_stress`` [Pa]; the preparation's springs, ``settle``
+    steps before the step and ``steps`` after it, the heights averaged over the last half)."""
+    state, box, _ = layer
+    sigma = float(normal_stress)
+    model = Model(state.copy(), box, contact or HertzMindlin(), ShearWalls(sigma, 0.0),
+                  contact_history=True)  # fmt: skip
+    dt = model.stable_dt(0.1, stress=sigma * (1.0 + 2.0 * step))
+    h0 = _settled_mean(model, dt, settle, chunk, _height)
+    model.set_walls(ShearWalls(sigma * (1.0 + step), 0.0))
+    h1 = _settled_mean(model, dt, steps, chunk, _height)
+    return step * sigma / (-(h1 - h0) / h0)
+
+
+def held_pressure_alpha(layer, normal_stress: float, modulus: float, grain_force: str,
+                        walls: str = "drained", step: float = 0.02, settle: int = 5000,
+                        steps: int = 25000, chunk: int = 500,
+                        contact: HertzMindlin | None = None) -> dict[str, Any]:  # fmt: skip
+    """The effective-stress coefficient α wall to wall (the paper's measure, section 3) and
+    the force balance that predicts it.
+
+    One experiment of the effective-stress validation (`poregrain.validation.effective_stress`)
+    on the layer: the load steps by Δσ_n = 2·``step``·σ_n0 and a uniform pore pressure
+    P = ``step``·σ_n0 is held inside (Eq. 15 not solved), the walls ``"drained"`` (P_b = 0 on
+    the wall rows, as in the validation) or ``"undrained"`` (impermeable pistons). With the
+    dry modulus M (`dry_modulus`, same step size), the wall-to-wall strain gives
+    α = (Δσ_n − M Δε)/P.
+
+    Prediction from the forces (a uniform, linear skeleton): the compressive stress the
+    contacts carry across height y balances what acts above it, σ(y) = Δσ_n − F_top/A −
+    Σ_{y_i > y} F_i/A (F_top the fluid's force on the top wall, F_i on grain i, both along
+    +y; A = L_x h), and the layer shortens by ∫σ dy/M. Equating with (Δσ_n − αP)H/M:
+
+        α = [F_top H + Σ_i F_i (y_i − y_bottom)] / (P A H).
+
+    When the fluid pushes the walls (F_top = P A, no force on grains) α = 1; when its
+    outward push lands on grains at distances δ_b, δ_t from the wall lines, α = 1 −
+    (δ_b + δ_t)/H: the grains between them and the walls still carry the full load.
+
+    Returns α (``alpha``), its prediction (``alpha_forces``), the fluid's force on each wall
+    and the outward force on the grains near each wall over P A, the force centroids'
+    distances from the wall lines [m] and the layer height [m].
+    """
+    from ..fluid import Drained
+
+    state, box, _ = layer
+    sigma = float(normal_stress)
+    pressure = step * sigma
+    d_sigma = 2.0 * pressure
+    bc = {"drained": Drained, "undrained": Undrained}[walls]
+    fluid = PoreFluid(bottom=bc(), top=bc(), grain_force=grain_force)
+    model = Model(state.copy(), box, contact or HertzMindlin(), ShearWalls(sigma, 0.0),
+                  fluid=fluid, contact_history=True)  # fmt: skip
+    dt = model.stable_dt(0.1, stress=sigma + 2.0 * d_sigma)
+    h0 = _settled_mean(model, dt, settle, chunk, _height)
+    model.set_walls(ShearWalls(sigma + d_sigma, 0.0))
+    model.fluid.set_uniform_pressure(model, pressure, hold=True)
+    h1 = _settled_mean(model, dt, steps, chunk, _height)
+    strain = -(h1 - h0) / h0
+    nf = model.state.n_free
+    f = model.ext[:nf, 1]
+    y = model.state.position[:nf, 1]
+    yb, yt = float(model.wall[gp.W_Y_BOTTOM]), float(model.wall[gp.W_Y_TOP])
+    height = yt - yb
+    pa = pressure * model.box.area
+    f_top = float(model.wall[gp.W_FLUID_TOP])
+    f_bottom = float(model.wall[gp.W_FLUID_BOTTOM])
+    up, down = f > 0.0, f < 0.0
+    centroid_b = float((f[down] * (y[down] - yb)).sum() / f[down].sum()) if down.any() else 0.0
+    centroid_t = float((f[up] * (yt - y[up])).sum() / f[up].sum()) if up.any() else 0.0
+    return {
+        "grain_force": grain_force,
+        "walls": walls,
+        "pressure": pressure,
+        "step": d_sigma,
+        "modulus_dry": modulus,
+        "strain": strain,
+        "alpha": (d_sigma - modulus * strain) / pressure,
+        "alpha_forces": (f_top * height + float((f * (y - yb)).sum())) / (pa * height),
+        "wall_top": f_top / pa,
+        "wall_bottom": -f_bottom / pa,
+        "grains_top": float(f[up].sum()) / pa,
+        "grains_bottom": float(-f[down].sum()) / pa,
+        "centroid_bottom": centroid_b,
+        "centroid_top": centroid_t,
+        "height": height,
+    }
