@@ -147,7 +147,8 @@ def test_effective_stress_wall_to_wall_follows_the_wall_force_balance(layer, mod
     drained central α = 0.762 against 0.768 (fluid on the walls 0, on the grains 1.026 and
     1.011 P A, centroids 1.6 mm from the wall lines), adjoint 0.832 against 0.831 (walls
     0.27 and 0.28 P A, grains 0.73 and 0.72 P A, centroids 1.5 mm). The deficit expected
-    from the centroids, 1 − (δ_b + δ_t)/H ≈ 0.75, is what the check α < 0.9 asserts."""
+    from the centroids, 1 − (δ_b + δ_t)/H ≈ 0.75 (central; the adjoint force puts a quarter
+    of the push on the walls), is what the check α < 0.9 asserts."""
     undrained = ex.held_pressure_alpha(layer, SIGMA, modulus, grain_force, "undrained")
     assert undrained["wall_top"] == pytest.approx(1.0, rel=1e-9)
     assert undrained["alpha"] == pytest.approx(1.0, abs=0.02)
