@@ -20,12 +20,24 @@ is that of steady shear, then timed:
   forces (contacts), integration, walls (wall sums and top-wall motion), fluid (coupled
   case: the coupled minus the dry step) and output (one time-series row per default output
   interval, amortised); each timed on its own (``phase_us``), so they need not add up to
-  ``step_us`` exactly.
+  ``step_us`` exactly;
+* ``reference_us``: one pass of `reference_kernel`, a fixed compiled kernel with the memory
+  pattern of a grain step (a gather/scatter pair loop with a square root over 1728 points,
+  then a streaming update of them) that never changes with poregrain's code. Its time is the
+  machine's yardstick: ``poregrain bench --compare BASELINE.json`` divides every phase by it,
+  here and in the baseline, so that a baseline measured on one machine judges another.
+
+``--compare``: `compare` prints each phase's change against a baseline (a ``--json`` output
+of an earlier version, normalised by its own ``reference_us``) and fails when a phase is
+more than `SLOWER_LIMIT` slower. Phases under `MIN_SHARE` of the step (the walls' and the
+output's fraction of a microsecond) are printed but not judged: their timing noise is larger
+than the limit.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import replace
 
@@ -65,6 +77,65 @@ def _time_walls(n, pos, vel, omega, disp, force, rp, ip, wall, dt):
     for _ in range(n):
         engine.wall_sums(force, nf, nb, nn, wall)
         engine.move_walls(pos, vel, omega, disp, rp, ip, wall, dt, nf, nb, nn, rp[R_LENGTH])
+
+
+#: a phase more than this fraction slower than the baseline fails ``--compare``
+SLOWER_LIMIT = 0.15
+#: phases that are less than this share of the baseline's step are reported, not judged
+MIN_SHARE = 0.02
+#: the version of `reference_kernel` (a baseline with another one cannot be compared)
+REFERENCE_VERSION = 1
+
+
+@njit(cache=True)
+def reference_kernel(passes, pos, acc, pi, pj):
+    """The yardstick (do not edit: baselines are normalised by its time): ``passes`` times a
+    pair loop over (``pi``, ``pj``) accumulating a soft-sphere force into ``acc`` (gather,
+    square root, scatter) and a streaming update of ``pos``."""
+    total = 0.0
+    n = pos.shape[0]
+    for _ in range(passes):
+        for p in range(pi.shape[0]):
+            i = pi[p]
+            j = pj[p]
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            r = math.sqrt(dx * dx + dy * dy) + 1e-12
+            f = (1.0 - r) * math.sqrt(abs(1.0 - r)) / r
+            acc[i, 0] -= f * dx
+            acc[i, 1] -= f * dy
+            acc[j, 0] += f * dx
+            acc[j, 1] += f * dy
+        for g in range(n):
+            pos[g, 0] += 1e-9 * acc[g, 0]
+            pos[g, 1] += 1e-9 * acc[g, 1]
+            total += acc[g, 0]
+            acc[g, 0] = 0.0
+            acc[g, 1] = 0.0
+    return total
+
+
+def reference_us(repeats: int = 5, passes: int = 2000) -> float:
+    """The time of one `reference_kernel` pass [µs] (best of ``repeats``): 1728 points on a
+    jittered lattice of unit spacing, each paired with its right and upper neighbours and
+    one random near neighbour (~5200 pairs), as a grain layer's contact list."""
+    rng = np.random.default_rng(0)
+    side = 48
+    n = side * 36
+    grid = np.arange(n)
+    pos = np.empty((n, 2))
+    pos[:, 0] = grid % side + 0.1 * rng.random(n)
+    pos[:, 1] = grid // side + 0.1 * rng.random(n)
+    right = np.where(grid % side < side - 1, grid + 1, grid - side + 1)
+    up = (grid + side) % n
+    near = (grid + rng.integers(1, 3 * side, n)) % n
+    pi = np.concatenate([grid, grid, grid]).astype(np.int64)
+    pj = np.concatenate([right, up, near]).astype(np.int64)
+    order = np.argsort(pi, kind="stable")
+    pi, pj = pi[order], pj[order]
+    acc = np.zeros((n, 2))
+    reference_kernel(1, pos, acc, pi, pj)
+    return 1e6 * _best(lambda: reference_kernel(passes, pos, acc, pi, pj), repeats) / passes
 
 
 def _best(fn, repeats: int) -> float:
@@ -199,6 +270,7 @@ def run_bench(
     par = reference_model(parallel=True, rows=rows)
     t_par = timed(par)
     result = {
+        "rows": rows,
         "grains": int(n),
         "free_grains": int(s.n_free),
         "dt": dt,
@@ -228,6 +300,11 @@ def run_bench(
         t_wet_par = _best(lambda: wet_par.advance(steps, dt), repeats)
         result["coupled_grain_steps_per_s_parallel"] = n * steps / t_wet_par
         result["coupled_over_dry_parallel"] = t_wet_par / t_par
+    from .provenance import collect
+
+    result["provenance"] = collect(parallel=None)
+    result["reference_us"] = reference_us(repeats)
+    result["reference_version"] = REFERENCE_VERSION
     total = sum(phases.values())
     result["phases"] = {name: v / total for name, v in phases.items()}
     result["phase_us"] = {name: 1e6 * v for name, v in phases.items()}
@@ -278,8 +355,56 @@ def format_bench(r: dict) -> str:
     return "\n".join(lines)
 
 
+def compare(result: dict, baseline: dict) -> tuple[str, bool]:
+    """The change of each phase (and of the whole serial step, dry and coupled) from
+    ``baseline`` to ``result``, both normalised by their own ``reference_us``; returns the
+    report and whether every judged phase is within `SLOWER_LIMIT`."""
+    for name, r in (("result", result), ("baseline", baseline)):
+        if "reference_us" not in r or "phase_us" not in r:
+            raise ValueError(
+                f"the {name} has no reference_us/phase_us: it is not the --json output of a "
+                "poregrain bench with --compare support (regenerate the baseline)"
+            )
+    if baseline.get("reference_version") != result.get("reference_version"):
+        raise ValueError(
+            f"baseline reference_version {baseline.get('reference_version')} != "
+            f"{result.get('reference_version')}: the yardstick changed, regenerate the baseline"
+        )
+    scale_now = result["reference_us"]
+    scale_base = baseline["reference_us"]
+    rows = [(k, baseline["phase_us"][k], result["phase_us"][k]) for k in baseline["phase_us"]
+            if k in result["phase_us"]]  # fmt: skip
+    rows.append(("step (dry)", baseline["step_us"], result["step_us"]))
+    if "coupled_over_dry" in baseline and "coupled_over_dry" in result:
+        rows.append(
+            (
+                "step (coupled)",
+                baseline["step_us"] * baseline["coupled_over_dry"],
+                result["step_us"] * result["coupled_over_dry"],
+            )
+        )
+    lines = [
+        f"reference kernel: {scale_now:.1f} us here, {scale_base:.1f} us in the baseline "
+        f"(times below in reference units; limit +{100 * SLOWER_LIMIT:.0f} %)",
+        f"  {'phase':<15} {'baseline':>9} {'now':>9} {'change':>8}",
+    ]
+    ok = True
+    for name, base_us, now_us in rows:
+        b = base_us / scale_base
+        n = now_us / scale_now
+        change = n / b - 1.0 if b > 0 else 0.0
+        judged = base_us >= MIN_SHARE * baseline["step_us"] or name.startswith("step")
+        verdict = "" if judged else "  (not judged: < 2 % of the step)"
+        if judged and change > SLOWER_LIMIT:
+            verdict = "  SLOWER"
+            ok = False
+        lines.append(f"  {name:<15} {b:9.4f} {n:9.4f} {100 * change:+7.1f} %{verdict}")
+    lines.append("within the limit" if ok else "a phase is slower than the limit")
+    return "\n".join(lines), ok
+
+
 def main_json(r: dict) -> str:
     return json.dumps(r, indent=2)
 
 
-__all__ = ["run_bench", "format_bench", "reference_model", "replace"]
+__all__ = ["compare", "format_bench", "reference_model", "reference_us", "replace", "run_bench"]

@@ -94,9 +94,30 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from .runner import use_wait_policy
 
     use_wait_policy(True)  # the bench times the parallel kernels too
+    baseline = None
+    if args.compare:
+        from .bench import compare
+
+        try:
+            baseline = json.loads(Path(args.compare).read_text())
+        except (OSError, ValueError) as exc:
+            print(f"poregrain bench: --compare {args.compare}: {exc}", file=sys.stderr)
+            return 2
+        if args.rows != baseline.get("rows", 70):
+            print(f"poregrain bench: --compare: the baseline is of {baseline.get('rows', 70)} "
+                  f"rows, not --rows {args.rows}", file=sys.stderr)  # fmt: skip
+            return 2
     result = run_bench(steps=args.steps, coupled=not args.dry_only, rows=args.rows)
     print(json.dumps(result, indent=2) if args.json else format_bench(result))
-    return 0
+    if baseline is None:
+        return 0
+    try:
+        report, ok = compare(result, baseline)
+    except (KeyError, ValueError) as exc:
+        print(f"poregrain bench: --compare {args.compare}: {exc}", file=sys.stderr)
+        return 2
+    print(report, file=sys.stderr if args.json else sys.stdout)
+    return 0 if ok else 1
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
@@ -177,6 +198,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=20000)
     p.add_argument("--rows", type=int, default=70, help="layer rows (24 columns)")
     p.add_argument("--dry-only", action="store_true", help="skip the coupled case")
+    p.add_argument(
+        "--compare",
+        metavar="BASELINE.json",
+        help="print each phase's change against a baseline (a --json output), in units of a "
+        "reference kernel timed in the same call; exit 1 when a phase is > 15 %% slower",
+    )
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("plot", help="draw the figures of a run folder")
