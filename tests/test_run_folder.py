@@ -1,27 +1,36 @@
 """Safe run folders, configuration fingerprints, resume of a finished run, bad input as
-one-line errors, exit codes and provenance (issue 15) — on a tiny layer (8 grains)."""
+one-line errors, exit codes and provenance; one run per folder (its lock) and storage
+failures that keep the run's data — on a tiny layer (8 grains)."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import signal
+import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from poregrain.cli import main
 from poregrain.config import load_config
 from poregrain.errors import ConfigError
+from poregrain.run_folder import LOCK_FILE, acquire_run_folder
 from poregrain.runner import (
     RESUMABLE_KEYS,
     check_memory,
     config_fingerprint,
     estimate_memory,
+    run_case,
     use_wait_policy,
 )
 from poregrain.write.checkpoint import load_latest
+from poregrain.write.hdf5 import read_timeseries
 
 TINY = [
     "--preset",
@@ -358,3 +367,217 @@ def test_resume_from_a_checkpoint_written_before_a_key_existed(tmp_path, capsys)
     )
     assert "checkpoint" in line
     assert "fluid.grain_force: stored 'central', requested 'adjoint'" in line
+
+
+# ----------------------------------------------------------------- one writer per folder
+#: Imports poregrain, says it is ready, waits for the go file, then runs the CLI: two such
+#: processes reach the run folder's lock within a millisecond of each other.
+BARRIER = """
+import sys, time
+from pathlib import Path
+import poregrain.cli, poregrain.runner
+ready, go = Path(sys.argv[1]), Path(sys.argv[2])
+ready.touch()
+while not go.exists():
+    time.sleep(0.001)
+sys.exit(poregrain.cli.main(sys.argv[3:]))
+"""
+
+#: Takes a run folder's lock and dies by SIGKILL, leaving a stale lock file.
+KILLED_HOLDER = """
+import os, signal, sys
+from poregrain.run_folder import acquire_run_folder
+acquire_run_folder(sys.argv[1])
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+def _files(folder: Path) -> dict[str, int]:
+    return {
+        str(p.relative_to(folder)): p.stat().st_mtime_ns
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+def test_two_runs_started_together_exactly_one_runs(tmp_path):
+    out, go = tmp_path / "run", tmp_path / "go"
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", BARRIER, str(tmp_path / f"ready{k}"), str(go)]
+            + ["run", *TINY, "--out", str(out), "--overwrite"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for k in range(2)
+    ]
+    deadline = time.monotonic() + 120
+    while not all((tmp_path / f"ready{k}").exists() for k in range(2)):
+        assert time.monotonic() < deadline and all(p.poll() is None for p in procs)
+        time.sleep(0.01)
+    go.touch()
+    errs = [p.communicate(timeout=300)[1] for p in procs]
+    codes = [p.returncode for p in procs]
+    assert sorted(codes) == [0, 2], errs
+    winner, loser = (0, 1) if codes[0] == 0 else (1, 0)
+    line = _one_line_error(errs[loser])
+    assert (
+        f"run folder {out} is in use by PID {procs[winner].pid} on {socket.gethostname()}" in line
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] and summary["provenance"]  # the winner's run, whole
+    assert not (out / LOCK_FILE).exists()  # released at the end
+
+
+def test_overwrite_and_resume_of_a_held_folder_are_refused(finished, capsys):
+    before = _files(finished)
+    lock = acquire_run_folder(finished)  # another run holds it (another open file)
+    try:
+        for args in (
+            [*TINY, "--out", str(finished), "--overwrite"],
+            ["--resume", str(finished), "--no-progress", "--no-figures"],
+        ):
+            code, err = _run(capsys, *args)
+            assert code == 2, args
+            line = _one_line_error(err)
+            assert f"is in use by PID {os.getpid()} on {socket.gethostname()} (started " in line
+    finally:
+        lock.release()
+    assert _files(finished) == before  # nothing cleared, nothing written
+
+
+def test_stale_lock_after_kill_9_is_taken_over(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, err = _run(capsys, *TINY, "--set", "run.checkpoint_interval=1e-6", "--out", str(out))
+    assert code == 0, err
+    (out / "summary.json").unlink()  # as if interrupted after its last checkpoint
+    holder = subprocess.Popen([sys.executable, "-c", KILLED_HOLDER, str(out)])
+    assert holder.wait(timeout=60) == -signal.SIGKILL
+    stale = json.loads((out / LOCK_FILE).read_text())
+    assert stale["pid"] == holder.pid and stale["host"] == socket.gethostname()
+    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
+    assert code == 0, err
+    said = [line for line in err.splitlines() if "taking over" in line]
+    assert said == [
+        f"{out}: taking over the lock of PID {holder.pid} on {stale['host']} "
+        f"(started {stale['started']}): its process is gone"
+    ]
+    assert json.loads((out / "summary.json").read_text())["complete"]
+    assert not (out / LOCK_FILE).exists()
+
+
+def test_run_case_refuses_a_non_empty_folder_like_the_cli(finished):
+    config = load_config(finished / "config.toml")
+    before = _files(finished)
+    with pytest.raises(ConfigError, match="is not empty"):
+        run_case(config, finished, progress=False, figures=False, log=_quiet)
+    assert _files(finished) == before
+    summary = run_case(config, finished, overwrite=True, progress=False, figures=False, log=_quiet)
+    assert summary["complete"] and summary["stop_reason"] == "stop_time"
+    again = run_case(None, finished, resume=True, progress=False, figures=False, log=_quiet)
+    assert again["already_complete"]
+
+
+def _quiet(text: str) -> None:
+    pass
+
+
+# ----------------------------------------------------------------- storage failures
+STORE = [*TINY, "--set", "run.checkpoint_interval=1e-6"]  # a checkpoint every chunk
+
+
+def _fail_at_call(monkeypatch, owner, name: str, n: int, before=None) -> None:
+    """Make ``owner.name`` raise ENOSPC on its ``n``-th call (after ``before(*args)``)."""
+    original = getattr(owner, name)
+    calls = [0]
+
+    def failing(*args, **kwargs):
+        calls[0] += 1
+        if calls[0] == n:
+            if before is not None:
+                return before(original, *args, **kwargs)
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(owner, name, failing)
+
+
+def _storage_failure_then_resume(tmp_path, capsys, monkeypatch, inject) -> str:
+    """Run STORE with ``inject(monkeypatch)`` in place: it must stop with exit 4 and one line,
+    keep a valid checkpoint, and ``--resume`` (without the fault) must give the time series
+    of an unbroken run bit for bit. Returns the error line."""
+    reference = tmp_path / "reference"
+    code, err = _run(capsys, *STORE, "--out", str(reference))
+    assert code == 0, err
+    out = tmp_path / "run"
+    with monkeypatch.context() as patch:
+        inject(patch)
+        code, err = _run(capsys, *STORE, "--out", str(out))
+    assert code == 4, err
+    line = _one_line_error(err)
+    assert line.startswith("poregrain run: storage error: ")
+    assert f"continue with `poregrain run --resume {out}` once the cause is gone" in line
+    assert not (out / "summary.json").exists() and not (out / LOCK_FILE).exists()
+    kept = load_latest(out / "checkpoints")  # valid (no fallback warning: pytest would show it)
+    assert kept.path.name in line
+    assert not [p for p in (out / "checkpoints").iterdir() if p.name.endswith(".tmp")]
+    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
+    assert code == 0, err
+    assert json.loads((out / "summary.json").read_text())["complete"]
+    ours, theirs = read_timeseries(out), read_timeseries(reference)
+    assert set(ours) == set(theirs)
+    for key in theirs:
+        assert np.array_equal(ours[key], theirs[key], equal_nan=True), key
+    return line
+
+
+def test_disk_full_at_the_writer_stops_and_resumes(tmp_path, capsys, monkeypatch):
+    from poregrain.write.hdf5 import HDF5Writer
+
+    line = _storage_failure_then_resume(
+        tmp_path, capsys, monkeypatch, lambda p: _fail_at_call(p, HDF5Writer, "_flush_rows", 4)
+    )
+    assert f"cannot write {tmp_path / 'run' / 'output.h5'}: No space left on device" in line
+
+
+def test_disk_full_at_the_checkpoint_stops_and_resumes(tmp_path, capsys, monkeypatch):
+    from poregrain.write import checkpoint
+
+    line = _storage_failure_then_resume(
+        tmp_path, capsys, monkeypatch, lambda p: _fail_at_call(p, checkpoint, "_save", 4)
+    )
+    assert "cannot write checkpoint" in line and "No space left on device" in line
+    assert "the older checkpoints are kept" in line
+
+
+def test_disk_full_at_the_summary_stops_and_resumes(tmp_path, capsys, monkeypatch):
+    from poregrain.write import summary
+
+    line = _storage_failure_then_resume(
+        tmp_path, capsys, monkeypatch, lambda p: _fail_at_call(p, summary, "write_summary", 1)
+    )
+    assert f"cannot write {tmp_path / 'run' / 'summary.json'}: No space left on device" in line
+    assert "output.h5 holds the run to t = 0.0001 s" in line
+
+
+def test_output_deleted_under_the_run_stops_it(tmp_path, capsys, monkeypatch):
+    from poregrain.write.hdf5 import HDF5Writer
+
+    out = tmp_path / "run"
+
+    def delete_first(original, writer):
+        writer.filename.unlink()
+        return original(writer)
+
+    with monkeypatch.context() as patch:
+        _fail_at_call(patch, HDF5Writer, "_flush_rows", 4, before=delete_first)
+        code, err = _run(capsys, *STORE, "--out", str(out))
+    assert code == 4, err
+    line = _one_line_error(err)
+    assert f"{out / 'output.h5'} was deleted or replaced while the run wrote it" in line
+    load_latest(out / "checkpoints")
+    code, err = _run(capsys, "--resume", str(out), "--no-progress", "--no-figures")
+    assert code == 0, err
+    assert "output.h5 is missing" in err  # said: the rows before the checkpoint are gone
+    assert json.loads((out / "summary.json").read_text())["complete"]

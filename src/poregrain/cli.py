@@ -17,13 +17,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
-from .errors import ConfigError, InstabilityError, PoregrainError
+from .errors import ConfigError, InstabilityError, PoregrainError, StorageError
 
 #: Exit statuses of every subcommand (docs/user_guide.md, "Exit codes").
 EXIT_OK = 0  # done (also: a resumed run that was already complete)
 EXIT_INTERNAL = 1  # an internal error (a bug: the traceback is printed)
-EXIT_BAD_INPUT = 2  # bad input: configuration, arguments, files, run folder, memory
+EXIT_BAD_INPUT = 2  # bad input: configuration, arguments, files, run folder (or held), memory
 EXIT_UNSTABLE = 3  # the run went numerically unstable (the diagnosis is printed)
+EXIT_STORAGE = 4  # a file could not be written (disk full, read-only, deleted): --resume later
 EXIT_SIGINT = 130  # interrupted by SIGINT (Ctrl-C), 128 + 2
 EXIT_SIGTERM = 143  # terminated by SIGTERM, 128 + 15
 
@@ -48,13 +49,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     else:
         config = load_config(args.config, preset=args.preset, overrides=args.set or [])
         out = args.out or f"runs/{args.preset or 'default'}"
-        prepare_run_folder(out, overwrite=args.overwrite)
-    summary = run_case(
+    summary = run_case(  # holds the folder: a second run into it is refused, naming this one
         config,
         out,
         resume=bool(args.resume),
         progress=False if args.no_progress else None,
         figures=not args.no_figures,
+        overwrite=bool(args.overwrite) and not args.resume,
     )
     print(f"run folder: {out}")
     if summary.get("already_complete"):
@@ -238,6 +239,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         notes = "".join(f"\n  {note}" for note in getattr(err, "__notes__", ()))
         print(f"{name}: numerically unstable: {err}{notes}", file=sys.stderr)
         return EXIT_UNSTABLE
+    except StorageError as err:
+        print(f"{name}: storage error: {err}", file=sys.stderr)
+        return EXIT_STORAGE
     except (PoregrainError, ValueError) as err:  # parameter classes raise ValueError
         print(f"{name}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -18,7 +18,14 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["PoregrainError", "ConfigError", "InstabilityError", "CheckpointError"]
+__all__ = [
+    "PoregrainError",
+    "ConfigError",
+    "InstabilityError",
+    "CheckpointError",
+    "RunFolderBusyError",
+    "StorageError",
+]
 
 
 class PoregrainError(Exception):
@@ -112,3 +119,47 @@ class CheckpointError(PoregrainError):
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (type(self), (self.message, self.path))
+
+
+class StorageError(PoregrainError, OSError):
+    """A run's files could not be written: a full disk (``ENOSPC``), a read-only folder, an
+    output file deleted or replaced while the run wrote it.
+
+    The run stops; what was written before (the newest checkpoint above all) is kept, and
+    ``poregrain run --resume DIR`` continues once the cause is gone (exit status 4).
+
+    Args:
+        message: What could not be written and why, in one line.
+        path: The file or folder concerned, if any.
+    """
+
+    def __init__(self, message: str, path: Any = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.path = path
+
+    def __str__(self) -> str:
+        return self.message
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.message, self.path))
+
+
+class RunFolderBusyError(PoregrainError):
+    """A run folder is held by another run (its lock file, ``run.lock``, is locked).
+
+    Args:
+        message: The refusal, naming the holder.
+        path: The run folder.
+        holder: What the lock file says of the holder: ``{"host", "pid", "started"}``
+            (empty if it could not be read).
+    """
+
+    def __init__(self, message: str, path: Any = None, holder: dict | None = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.path = path
+        self.holder = dict(holder or {})
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.message, self.path, self.holder))

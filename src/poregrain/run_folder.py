@@ -12,24 +12,40 @@ snapshots, see docs/output.md), ``checkpoints/``, ``summary.json``, ``figures/``
   message naming the keys. A checkpoint written before the boundary conditions became
   sub-tables (flat ``fluid.bottom = "drained"`` keys) is compared key by key after
   translating its keys (:func:`upgrade_flat`).
+* A run holds its folder for as long as it runs (:func:`hold_run_folder`): an exclusive
+  ``fcntl.flock`` on ``run.lock`` (:data:`LOCK_FILE`), taken before anything is written,
+  the file naming the holder's host, PID and start time. A second run, ``--overwrite`` or
+  ``--resume`` of a held folder is refused with :class:`~poregrain.errors.RunFolderBusyError`
+  naming the holder. The kernel releases the lock when its process ends, however it ends
+  (``kill -9``, a reboot), so a lock file that still names a holder but can be locked is
+  stale: it is taken over, and that is said in one line. The lock file is removed when the
+  run ends.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
 import shutil
-from collections.abc import Callable
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
 from .config import Config
 from .config.legacy import OLD_KINDS, OLD_SUFFIXES, SIDES
 from .config.schema import defaults, kind_keys
-from .errors import ConfigError
+from .errors import ConfigError, RunFolderBusyError, StorageError
 
 RUN_FILES = ("config.toml", "output.h5", "summary.json")
+
+#: The lock file a run holds in its folder (:func:`hold_run_folder`).
+LOCK_FILE = "run.lock"
 
 #: Configuration keys left out of the fingerprint: they may change between the legs of one
 #: run (``--resume DIR --set run.duration=...`` extends a run; a requeued job may get
@@ -147,14 +163,22 @@ def refuse_differences(diff: list[str], what: str, out: Path) -> None:
 
 
 def prepare_run_folder(
-    out: str | os.PathLike, resume: bool = False, overwrite: bool = False
+    out: str | os.PathLike,
+    resume: bool = False,
+    overwrite: bool = False,
+    keep: Iterable[str] = (),
+    clear: bool = True,
 ) -> Path:
     """Check (and with ``overwrite`` clear) the run folder ``out`` before a run.
 
     A fresh run needs a missing or empty folder; ``overwrite`` clears a folder that holds a
     poregrain run (any of ``config.toml``, ``output.h5``, ``summary.json``,
     ``checkpoints/``) and refuses to clear anything else; ``resume`` needs the folder's
-    ``config.toml``.
+    ``config.toml``. The lock file (:data:`LOCK_FILE`) and the names in ``keep`` (the
+    campaign's ``run.log`` and ``campaign_legs.json``) neither count as content nor are
+    cleared. Clearing a folder another run holds is the caller's mistake: take the lock
+    first (:func:`hold_run_folder`; :func:`poregrain.runner.run_case` does).
+    ``clear=False`` makes every check and clears nothing (the check before the lock).
 
     Returns:
         ``Path(out)``.
@@ -178,7 +202,8 @@ def prepare_run_folder(
         return path
     if not path.is_dir():
         return path
-    entries = sorted(p.name for p in path.iterdir())
+    kept = {LOCK_FILE, *keep}
+    entries = sorted(p.name for p in path.iterdir() if p.name not in kept)
     if not entries:
         return path
     shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
@@ -196,12 +221,206 @@ def prepare_run_folder(
             "out",
             str(path),
         )
+    if not clear:
+        return path
     for entry in path.iterdir():
+        if entry.name in kept:
+            continue
         if entry.is_dir() and not entry.is_symlink():
             shutil.rmtree(entry)
         else:
             entry.unlink()
     return path
+
+
+def _read_holder(fd: int) -> dict[str, Any]:
+    """What a lock file says of its holder (empty if nothing, or not readable)."""
+    try:
+        text = os.pread(fd, 4096, 0).decode("utf-8", errors="replace").strip()
+        holder = json.loads(text) if text else {}
+    except (OSError, ValueError):
+        return {}
+    return holder if isinstance(holder, dict) else {}
+
+
+def describe_holder(holder: dict[str, Any]) -> str:
+    """``PID 123 on host (started 2026-01-01T10:00:00Z)`` from a lock file's record."""
+    if not holder:
+        return "another process (its lock file names no holder)"
+    return (
+        f"PID {holder.get('pid', '?')} on {holder.get('host', '?')} "
+        f"(started {holder.get('started', '?')})"
+    )
+
+
+class RunFolderLock:
+    """The hold of this process on a run folder (:func:`acquire_run_folder`).
+
+    Attributes:
+        folder: the run folder.
+        path: its lock file.
+        holder: the record written into the lock file (``host``, ``pid``, ``started``).
+        took_over: the record of a stale holder this lock replaced, else None.
+    """
+
+    def __init__(
+        self, folder: Path, fd: int, holder: dict[str, Any], took_over: dict | None
+    ) -> None:
+        self.folder = folder
+        self.path = folder / LOCK_FILE
+        self.holder = holder
+        self.took_over = took_over
+        self.thread = threading.get_ident()
+        self._fd: int | None = fd
+
+    @property
+    def held(self) -> bool:
+        return self._fd is not None
+
+    def release(self) -> None:
+        """Remove the lock file and release the lock (idempotent). The file is removed while
+        the lock is still held, so that a process waiting on the old file finds it gone
+        (:func:`acquire_run_folder` checks) instead of sharing the folder."""
+        fd, self._fd = self._fd, None
+        if fd is None:
+            return
+        try:
+            with contextlib.suppress(OSError):
+                if _same_file(fd, self.path):
+                    self.path.unlink()
+        finally:
+            os.close(fd)
+
+    def __repr__(self) -> str:
+        state = "held" if self.held else "released"
+        return f"RunFolderLock({str(self.folder)!r}, {state})"
+
+
+def _same_file(fd: int, path: Path) -> bool:
+    try:
+        a, b = os.fstat(fd), os.stat(path)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
+
+
+def _reason(err: OSError) -> str:
+    return err.strerror or str(err)
+
+
+def acquire_run_folder(
+    out: str | os.PathLike, say: Callable[[str], None] | None = None
+) -> RunFolderLock:
+    """Create the run folder ``out`` if needed and take its lock, or refuse.
+
+    The lock is an exclusive, non-blocking ``fcntl.flock`` on ``out/run.lock``, which then
+    holds ``{"host", "pid", "started"}`` (JSON; ``started`` in UTC). The kernel releases a
+    flock when its process ends, however it ends; a lock file that names a holder but can be
+    locked is therefore stale (``kill -9``, a reboot): it is taken over, and ``say`` is told
+    so in one line.
+
+    Returns:
+        The :class:`RunFolderLock`; :meth:`RunFolderLock.release` ends the hold.
+
+    Raises:
+        RunFolderBusyError: another process holds the folder (the message names it).
+        StorageError: the folder or its lock file cannot be created or written (a read-only
+            folder, a full disk, a file system without locks).
+    """
+    say = say or (lambda text: None)
+    folder = Path(out)
+    lock_path = folder / LOCK_FILE
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ConfigError(f"--out {folder} is a file, not a folder", "out", str(folder)) from None
+    except OSError as err:
+        raise StorageError(
+            f"cannot create the run folder {folder}: {_reason(err)}", folder
+        ) from err
+    for _ in range(20):  # another run removed the file between our open and our lock: again
+        try:
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as err:
+            raise StorageError(
+                f"cannot create the lock file {lock_path}: {_reason(err)}", lock_path
+            ) from err
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _read_holder(fd)
+            os.close(fd)
+            raise RunFolderBusyError(
+                f"run folder {folder} is in use by {describe_holder(holder)}: one run writes "
+                "a folder at a time; wait for that run to end or stop it, or choose another "
+                "--out",
+                str(folder),
+                holder,
+            ) from None
+        except OSError as err:
+            os.close(fd)
+            raise StorageError(
+                f"cannot lock {lock_path}: {_reason(err)} (the file system must support flock)",
+                lock_path,
+            ) from err
+        if _same_file(fd, lock_path):
+            break
+        os.close(fd)
+    else:  # pragma: no cover - a lock file replaced twenty times in a row
+        raise StorageError(f"cannot lock {lock_path}: the file keeps being replaced", lock_path)
+    previous = _read_holder(fd)
+    holder = {
+        "host": socket.gethostname(),
+        "pid": os.getpid(),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, (json.dumps(holder) + "\n").encode(), 0)
+        os.fsync(fd)
+    except OSError as err:
+        os.close(fd)
+        raise StorageError(f"cannot write the lock file {lock_path}: {_reason(err)}") from err
+    if previous:
+        say(f"{folder}: taking over the lock of {describe_holder(previous)}: its process is gone")
+    return RunFolderLock(folder, fd, holder, previous or None)
+
+
+_HELD: dict[str, RunFolderLock] = {}
+
+
+@contextlib.contextmanager
+def hold_run_folder(
+    out: str | os.PathLike, say: Callable[[str], None] | None = None
+) -> Iterator[RunFolderLock]:
+    """Hold the run folder ``out`` for the ``with`` block (:func:`acquire_run_folder`).
+
+    Re-entrant within one thread: a block inside another one on the same folder (the
+    campaign's worker holds the folder around :func:`poregrain.runner.run_case`) uses the
+    lock already held.
+
+    Example:
+        >>> import tempfile
+        >>> folder = tempfile.mkdtemp()
+        >>> with hold_run_folder(folder) as lock:
+        ...     (lock.path.name, lock.holder["pid"] == os.getpid())
+        ('run.lock', True)
+        >>> lock.held, lock.path.exists()
+        (False, False)
+    """
+    key = os.path.realpath(out)
+    held = _HELD.get(key)
+    if held is not None and held.held and held.thread == threading.get_ident():
+        yield held
+        return
+    lock = acquire_run_folder(out, say)
+    _HELD[key] = lock
+    try:
+        yield lock
+    finally:
+        if _HELD.get(key) is lock:
+            del _HELD[key]
+        lock.release()
 
 
 def finished_summary(out: Path, config: Config) -> dict | None:

@@ -26,7 +26,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +34,7 @@ import numpy as np
 
 from . import __version__
 from .config import CONSTRUCTORS, Config, build, load_config
-from .errors import ConfigError
+from .errors import ConfigError, StorageError
 from .grains.parameters import W_V_X
 from .grains.preparation import prepare_layer
 from .grains.stepsize import SAFETY_GROWTH_WARN, effective_safety, time_step
@@ -47,6 +47,7 @@ from .run_folder import (
     fingerprint_differences,
     fingerprinted,
     finished_summary,
+    hold_run_folder,
     prepare_run_folder,
     record_provenance,
     refuse_differences,
@@ -64,6 +65,7 @@ __all__ = [
     "estimate_memory",
     "fingerprint_differences",
     "fingerprinted",
+    "hold_run_folder",
     "pore_fluid",
     "prepare_run_folder",
     "run_case",
@@ -369,11 +371,16 @@ def run_case(
     progress: bool | None = None,
     figures: bool = True,
     log: Callable[[str], None] | None = None,
+    overwrite: bool = False,
+    keep: Sequence[str] = (),
 ) -> dict:
     """Run ``config`` into the folder ``out``; returns the summary (also in summary.json).
 
-    An existing folder is reused (its run files are replaced); call
-    :func:`prepare_run_folder` first to refuse a non-empty one as ``poregrain run`` does.
+    The run holds its folder from before anything is written to its end
+    (:func:`poregrain.run_folder.hold_run_folder`: an exclusive lock on ``out/run.lock``
+    naming this process); a folder held by another run is refused. A fresh run needs a
+    missing or empty folder, as ``poregrain run`` does (:func:`prepare_run_folder`):
+    ``overwrite`` clears a folder holding an earlier run first, ``resume`` continues it.
 
     Args:
         config: a validated configuration (:func:`poregrain.config.load_config`); with
@@ -387,22 +394,54 @@ def run_case(
         progress: show a progress bar (default: the config's ``run.progress``).
         figures: draw the figures into ``out/figures`` at the end.
         log: where to print one-line messages (default stderr).
+        overwrite: clear a folder that holds an earlier run before running (excludes
+            ``resume``).
+        keep: names in ``out`` that do not count as content and are not cleared (the
+            campaign keeps its ``run.log`` and ``campaign_legs.json``).
 
     Raises:
-        ConfigError: a bad folder, a configuration mismatch on resume, or too little memory.
+        ConfigError: a bad or non-empty folder, a configuration mismatch on resume, or too
+            little memory.
+        RunFolderBusyError: another run holds the folder (the message names it).
+        StorageError: a file of the run could not be written (a full disk, a read-only
+            folder, ``output.h5`` deleted under the run); the run stops, its newest
+            checkpoint is kept and ``resume`` continues once the cause is gone.
         InstabilityError: the run went unstable (the last good state is checkpointed).
     """
+    say = log or (lambda text: print(text, file=sys.stderr, flush=True))
+    out = Path(out)
+    if resume and overwrite:
+        raise ConfigError("--resume and --overwrite exclude each other", "overwrite", True)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a folder", "out", str(out))
+    if resume:
+        prepare_run_folder(out, resume=True)
+    else:
+        if config is None:
+            raise ConfigError("run_case needs a configuration (or resume=True)", "config", None)
+        check_memory(config)  # before the folder is touched
+        prepare_run_folder(out, overwrite=overwrite, keep=keep, clear=False)
+    with hold_run_folder(out, say):
+        if not resume:  # again under the lock: another run may have started meanwhile
+            prepare_run_folder(out, overwrite=overwrite, keep=keep)
+        return _run_held(config, out, resume, progress, figures, say)
+
+
+def _run_held(
+    config: Config | None,
+    out: Path,
+    resume: bool,
+    progress: bool | None,
+    figures: bool,
+    say: Callable[[str], None],
+) -> dict:
+    """:func:`run_case` in a folder this process holds."""
     from .schedules import TimeInterval, WallTimeInterval
     from .simulation import Simulation
     from .write.checkpoint import Checkpointer
     from .write.hdf5 import HDF5Writer, read_timeseries
     from .write.progress import ProgressBar
-    from .write.summary import write_summary
 
-    say = log or (lambda text: print(text, file=sys.stderr, flush=True))
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} is a file, not a folder", "out", str(out))
     stored = out / "config.toml"
     pickup: bool | Path = False
     checkpoint_meta: dict[str, Any] = {}
@@ -422,14 +461,23 @@ def run_case(
             done["already_complete"] = True
             return done
         pickup, checkpoint_meta = resume_point(out, config, say)
+        if pickup and not (out / "output.h5").exists():
+            say(
+                f"warning: {out / 'output.h5'} is missing: the resumed run writes its time "
+                "series and snapshots from the checkpoint on; what came before is lost"
+            )
     elif config is None:
         raise ConfigError("run_case needs a configuration (or resume=True)", "config", None)
     check_memory(config)
     out.mkdir(parents=True, exist_ok=True)
     if not resume or config.to_toml() != stored.read_text():
         tmp = stored.with_suffix(".toml.tmp")
-        tmp.write_text(config.to_toml())
-        os.replace(tmp, stored)
+        try:
+            tmp.write_text(config.to_toml())
+            os.replace(tmp, stored)
+        except OSError as err:
+            tmp.unlink(missing_ok=True)
+            raise StorageError(f"cannot write {stored}: {_reason(err)}", stored) from err
     model, info = build_model(config, say)
     run = config["run"]
     provenance = _provenance(bool(run["parallel"]))
@@ -480,13 +528,84 @@ def run_case(
     elif show:
         say("no progress bar: the checkpoint was written by a run without one")
     t0 = time.perf_counter()
+    lost: StorageError | None = None
     try:
         sim.run(pickup=pickup)
+    except StorageError as err:
+        lost = err
+        raise StorageError(
+            f"{err.message}; the run stopped at t = {sim.clock.time:.6g} s; "
+            f"{_kept_checkpoint(out)}",
+            err.path,
+        ) from err
     finally:
-        record_provenance(out / "output.h5", provenance, say)
+        if lost is None:  # the storage that failed is left alone
+            record_provenance(out / "output.h5", provenance, say)
     wall = time.perf_counter() - t0
-    ts = read_timeseries(out / "output.h5")
+    try:
+        ts = read_timeseries(out / "output.h5")
+    except OSError as err:
+        raise StorageError(
+            f"cannot read {out / 'output.h5'} after the run: {_reason(err)}; "
+            f"{_kept_checkpoint(out)}",
+            out / "output.h5",
+        ) from err
     steady = run["steady_from"] * run["duration"]
+    try:
+        return _write_results(out, sim, model, info, config, ts, steady, wall, provenance, say,
+                              figures)  # fmt: skip
+    except OSError as err:
+        raise StorageError(
+            f"cannot write {out / 'summary.json'}: {_reason(err)}; output.h5 holds the run "
+            f"to t = {sim.clock.time:.6g} s and {_kept_checkpoint(out)}",
+            out / "summary.json",
+        ) from err
+
+
+def _reason(err: OSError) -> str:
+    """``No space left on device`` for an OSError with an errno, else its text."""
+    if isinstance(err, StorageError):
+        return err.message
+    return os.strerror(err.errno) if err.errno else str(err).splitlines()[0]
+
+
+def _kept_checkpoint(out: Path) -> str:
+    """What a stopped run leaves to resume from, and how (the end of a one-line error)."""
+    from .write.checkpoint import list_checkpoints
+
+    try:
+        found = list_checkpoints(out / "checkpoints")
+    except OSError:
+        found = []
+    if not found:
+        return (
+            f"no checkpoint was written yet: `poregrain run --resume {out}` starts the run "
+            "again once the cause is gone"
+        )
+    return (
+        f"its newest checkpoint ({found[-1].name}) is kept: continue with "
+        f"`poregrain run --resume {out}` once the cause is gone"
+    )
+
+
+def _write_results(
+    out: Path,
+    sim: Any,
+    model: Model,
+    info: dict,
+    config: Config,
+    ts: dict,
+    steady: float,
+    wall: float,
+    provenance: dict[str, Any],
+    say: Callable[[str], None],
+    figures: bool,
+) -> dict:
+    """``summary.json`` (and the figures) of a run that ended; returns the summary."""
+    from .write.summary import write_summary
+
+    run = config["run"]
+    meta = config.to_dict()
     path = write_summary(out, meta, __version__, run["seed"], info["dt"], ts, steady_from=steady)
     summary = json.loads(path.read_text())
     steps = sim.clock.iteration

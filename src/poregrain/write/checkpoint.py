@@ -48,7 +48,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from poregrain.errors import CheckpointError, ConfigError
+from poregrain.errors import CheckpointError, ConfigError, StorageError
 from poregrain.schedules import ScheduleLike, SpecifiedTimes, as_schedule
 
 __all__ = [
@@ -179,37 +179,50 @@ def write_checkpoint(
         The path written.
 
     Raises:
-        CheckpointError: if the payload cannot be encoded or the file cannot be written.
+        CheckpointError: if the payload cannot be encoded.
+        StorageError: if the file cannot be written (a full disk, a read-only folder); the
+            temporary file is removed and the checkpoints already there are untouched.
     """
     missing = [key for key in REQUIRED_KEYS if key not in payload]
     if missing:
         raise CheckpointError(f"checkpoint payload lacks {missing}")
     root = Path(directory)
-    root.mkdir(parents=True, exist_ok=True)
     target = checkpoint_path(root, payload["clock"]["iteration"])
     arrays: dict[str, np.ndarray] = {}
     tree = json.dumps(_encode(payload, arrays, "payload"), separators=(",", ":")).encode()
     members = {f"array_{k}": np.asarray(v, order="C") for k, v in arrays.items()}
     members[_TREE] = np.frombuffer(tree, dtype=np.uint8)
     members[_SHA] = np.frombuffer(_digest(tree, arrays).encode(), dtype=np.uint8)
-    fd, tmp_name = tempfile.mkstemp(prefix=_TMP_PREFIX, suffix=_TMP_SUFFIX, dir=root)
-    tmp = Path(tmp_name)
+    tmp: Path | None = None
     try:
+        root.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(prefix=_TMP_PREFIX, suffix=_TMP_SUFFIX, dir=root)
+        tmp = Path(tmp_name)
         with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **members)
+            _save(handle, members)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, target)
     except BaseException as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        if isinstance(exc, OSError):
-            raise CheckpointError(f"could not write checkpoint {target}: {exc}", target) from exc
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+        if isinstance(exc, OSError) and not isinstance(exc, StorageError):
+            reason = os.strerror(exc.errno) if exc.errno else str(exc).splitlines()[0]
+            raise StorageError(
+                f"cannot write checkpoint {target}: {reason} (the older checkpoints are kept)",
+                target,
+            ) from exc
         raise
     _fsync_directory(root)
     if keep is not None:
         _prune(root, keep, target)
     return target
+
+
+def _save(handle: Any, members: dict[str, np.ndarray]) -> None:
+    """The archive's members into the open temporary file."""
+    np.savez(handle, **members)
 
 
 def _prune(root: Path, keep: int, written: Path) -> None:

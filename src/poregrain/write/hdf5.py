@@ -50,17 +50,19 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import time as _wall_time
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from poregrain.errors import StorageError
 from poregrain.json_data import plain
 from poregrain.schedules import as_schedule
 from poregrain.version import __version__
@@ -148,6 +150,11 @@ class HDF5Writer:
         buffer_rows: time-series rows kept in memory before they are written as one block
             [default 256]; every snapshot, checkpoint, finalize and close writes them first.
 
+    A write that fails (``OSError``: a full disk, a read-only folder) raises
+    :class:`~poregrain.errors.StorageError` naming the file and the cause in one line, and so
+    does finding the file deleted or replaced under the writer (checked before each block of
+    rows and each snapshot); the writer then writes nothing more and only closes the file.
+
     State for checkpoints: :meth:`get_state` / :meth:`set_state`. After ``set_state``
     the next write reopens the file and truncates every row and snapshot written after
     the checkpoint's iteration, so a resumed run yields the same file as an unbroken one.
@@ -197,6 +204,39 @@ class HDF5Writer:
         self._skipped: set[str] = set()  # outputs whose names the snapshots use
         self.buffer_rows = max(1, int(buffer_rows))
         self._pending: list[tuple[float, int, dict[str, Any]]] = []  # rows not yet written
+        self._identity: tuple[int, int] | None = None  # (device, inode) of the open file
+        self._failed = False  # a write failed: write nothing more
+
+    # ------------------------------------------------------------------ storage
+    @contextlib.contextmanager
+    def _storage(self) -> Iterator[None]:
+        """An ``OSError`` inside becomes a one-line :class:`StorageError`; either stops the
+        writer (it only closes the file from then on)."""
+        try:
+            yield
+        except StorageError:
+            self._failed = True
+            raise
+        except OSError as err:
+            self._failed = True
+            reason = os.strerror(err.errno) if err.errno else str(err).splitlines()[0]
+            raise StorageError(f"cannot write {self.filename}: {reason}", self.filename) from err
+
+    def _check_file(self) -> None:
+        """Refuse to go on writing into a file that is no longer ``filename`` (deleted or
+        replaced under the run: its rows would be lost with the last handle)."""
+        if self._file is None or self._identity is None:
+            return
+        try:
+            st = os.stat(self.filename)
+            same = (st.st_dev, st.st_ino) == self._identity
+        except FileNotFoundError:
+            same = False
+        if not same:
+            raise StorageError(
+                f"{self.filename} was deleted or replaced while the run wrote it",
+                self.filename,
+            )
 
     # ------------------------------------------------------------------ file handling
     def _open(self, simulation: Any) -> Any:
@@ -222,6 +262,8 @@ class HDF5Writer:
             self._file.create_group("snapshots")
             self._rows = 0
             self._n_snapshots = 0
+        st = os.stat(self.filename)
+        self._identity = (st.st_dev, st.st_ino)
         self._series = {name: self._file[name] for name in _series_names(self._file)}
         self._snapshot_vars = {name: self._file[name] for name in _snapshot_names(self._file)}
         self._resume = None
@@ -306,6 +348,7 @@ class HDF5Writer:
         """Write the queued rows (no-op without any or without an open file)."""
         if not self._pending or self._file is None:
             return
+        self._check_file()
         rows, self._pending = self._pending, []
         f = self._file
         series = self._series
@@ -386,6 +429,7 @@ class HDF5Writer:
         return ds
 
     def _write_snapshot(self, time: float, iteration: int, snapshot: Mapping[str, Any]) -> None:
+        self._check_file()
         f = self._file
         row = self._n_snapshots
         if SNAPSHOT_DIM not in f:
@@ -501,18 +545,19 @@ class HDF5Writer:
             forced = True
         want_row = want_row and self._last_row_iteration != iteration
         want_snapshot = want_snapshot and self._last_snapshot_iteration != iteration
-        if not (want_row or want_snapshot):
+        if not (want_row or want_snapshot) or self._failed:
             return
-        self._open(simulation)
-        model = simulation.model
-        if want_row:
-            self._append_row(clock.time, iteration, self._values(model))
-            self._forced_row = forced
-        if want_snapshot:
-            self._flush_rows()
-            self._write_snapshot(clock.time, iteration, model.snapshot())
-            self._forced_snapshot = forced
-            self._file.flush()
+        with self._storage():
+            self._open(simulation)
+            model = simulation.model
+            if want_row:
+                self._append_row(clock.time, iteration, self._values(model))
+                self._forced_row = forced
+            if want_snapshot:
+                self._flush_rows()
+                self._write_snapshot(clock.time, iteration, model.snapshot())
+                self._forced_snapshot = forced
+                self._file.flush()
 
     def finalize(self, simulation: Any) -> None:
         """Write the final step if not yet written, close, and write ``summary.json``.
@@ -521,6 +566,25 @@ class HDF5Writer:
         snapshot schedule fired, the time-series row of that step is added here (and a
         snapshot, if snapshots are scheduled, when only the row was written).
         """
+        if self._failed:
+            self._close_quietly()
+            return
+        try:
+            with self._storage():
+                self._finalize(simulation)
+        except StorageError:
+            self._close_quietly()
+            raise
+
+    def _close_quietly(self) -> None:
+        """Close the file after a failed write, raising nothing (the failure was raised)."""
+        file, self._file = self._file, None
+        self._pending = []
+        if file is not None:
+            with contextlib.suppress(Exception):
+                file.close()
+
+    def _finalize(self, simulation: Any) -> None:
         if self._file is not None:
             iteration = int(simulation.clock.iteration)
             want_row = self._last_row_iteration != iteration
@@ -539,12 +603,16 @@ class HDF5Writer:
                         simulation.clock.time, iteration, simulation.model.snapshot()
                     )
                     self._forced_snapshot = True
+            except OSError:
+                raise
             except Exception as error:  # a broken model must not lose the file
-                warnings.warn(f"HDF5Writer: final step not written: {error}", stacklevel=2)
-            self._flush_rows()
-            self._file.flush()
-            self._file.close()
-            self._file = None
+                warnings.warn(f"HDF5Writer: final step not written: {error}", stacklevel=3)
+            try:
+                self._flush_rows()
+                self._file.flush()
+            finally:
+                self._file.close()
+                self._file = None
         if self.summary and self.filename.exists():
             meta = read_metadata(self.filename)
             write_summary(
@@ -559,9 +627,13 @@ class HDF5Writer:
 
     def close(self) -> None:
         """Write the queued rows and close the file without a summary (idempotent)."""
+        if self._failed:
+            self._close_quietly()
+            return
         if self._file is not None:
             try:
-                self._flush_rows()
+                with self._storage():
+                    self._flush_rows()
             finally:
                 self._file.close()
             self._file = None
@@ -572,8 +644,9 @@ class HDF5Writer:
         the last written iterations (the ``Simulation`` saves :attr:`schedule`'s state).
         Queued rows are written first, so the file holds everything the state counts."""
         if self._pending and self._file is not None:
-            self._flush_rows()
-            self._file.flush()
+            with self._storage():
+                self._flush_rows()
+                self._file.flush()
         return {
             "rows": self._rows,
             "n_snapshots": self._n_snapshots,
