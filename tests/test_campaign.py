@@ -445,3 +445,33 @@ def test_trim_analysis_keeps_counts_and_the_first_events() -> None:
     assert out["profiles"] == [{"time": 0.1}]
     assert any("liquefaction.events" in note for note in out["trimmed"])
     assert len(liq["events"]) == 3 * MAX_EVENTS  # the input is not changed
+
+
+def test_a_held_run_folder_is_skipped_and_said(tmp_path: Path) -> None:
+    import os
+    import socket
+
+    from poregrain.run_folder import acquire_run_folder
+
+    out = tmp_path / "table1"
+    lock = acquire_run_folder(out / "D1")  # another process's run, as far as workers can tell
+    messages: list[str] = []
+    try:
+        result = campaign.run_campaign(
+            "table1",
+            out,
+            duration=1e-4,
+            presets=["D1"],
+            overrides=("layer.rows=2", "layer.columns=4"),
+            analyze=False,
+            log=messages.append,
+        )
+    finally:
+        lock.release()
+    record = result["runs"]["D1"]
+    holder = f"in use by PID {os.getpid()} on {socket.gethostname()} (started "
+    assert record["action"] == "held" and record["error"] is None
+    assert holder in record["held"] and record["held"].endswith("; not run here")
+    said = [m for m in messages if m.startswith("campaign table1: D1 skipped: ")]
+    assert len(said) == 1 and holder in said[0], messages
+    assert list((out / "D1").iterdir()) == []  # the worker wrote nothing into it

@@ -180,3 +180,74 @@ def test_dask_local_cluster(tmp_path: Path) -> None:
         (tmp_path / "dask" / "shear_velocity=0.5_r0" / "campaign_legs.json").read_text()
     )
     assert legs[0]["host"] and legs[0]["action"] == "fresh"
+
+
+SMALL = {"run.duration": 1e-4, "layer.rows": 2, "layer.columns": 4}
+
+
+def test_a_held_run_folder_is_skipped_and_said(tmp_path: Path) -> None:
+    import os
+    import socket
+
+    from poregrain.run_folder import acquire_run_folder
+
+    spec = sw.load_sweep({"set": SMALL, "vary": {"walls.normal_stress": [1.2e6, 2.4e6]}})
+    out = tmp_path / "sweep"
+    held = out / spec.runs[1].name
+    lock = acquire_run_folder(held)  # another process's run, as far as the workers can tell
+    messages: list[str] = []
+    try:
+        ds = sw.run_sweep(spec, out, workers=1, log=messages.append)
+    finally:
+        lock.release()
+    said = [m for m in messages if f"] {spec.runs[1].name} " in m]
+    assert len(said) == 1, messages
+    assert f"held: in use by PID {os.getpid()} on {socket.gethostname()} (started " in said[0]
+    assert said[0].endswith("; not run here")
+    assert list(held.iterdir()) == []  # the worker wrote nothing into it
+    assert ds["stop_reason"].values.ravel().tolist() == ["stop_time", ""]
+    assert ds["error"].values.ravel().tolist()[1] == sw._MISSING  # not failed: not run
+
+
+def test_killed_sweep_rerun_runs_each_run_once(tmp_path: Path) -> None:
+    """kill -9 of the whole pool (parent and worker) after the first run finished and while
+    the second runs: the rerun skips the first, takes over the second's stale lock and
+    resumes it from its checkpoint."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    lines = ['base = "demo"', "[set]", '"run.duration" = 0.0025', '"layer.rows" = 6']
+    lines += ['"run.output_interval" = 5e-5', '"run.checkpoint_interval" = 0.05']
+    lines += ["[vary]", '"walls.normal_stress" = [1.2e6, 2.4e6]']
+    path = _write(tmp_path / "sweep.toml", "\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    first, second = (out / run.name for run in sw.load_sweep(path).runs)
+    with (tmp_path / "pool.log").open("w") as log:
+        pool = subprocess.Popen(
+            [sys.executable, "-m", "poregrain.cli", "sweep", str(path), "--out", str(out)],
+            stdout=log,
+            stderr=log,
+            start_new_session=True,  # its own process group: the pool and its worker
+        )
+    deadline = time.monotonic() + 240
+    while not ((first / "summary.json").exists() and list((second / "checkpoints").glob("*.npz"))):
+        assert pool.poll() is None and time.monotonic() < deadline, "no run to kill"
+        time.sleep(0.01)
+    os.killpg(pool.pid, signal.SIGKILL)
+    pool.wait(timeout=60)
+    assert not (second / "summary.json").exists(), "the second run finished before the kill"
+    stale = json.loads((second / "run.lock").read_text())
+    finished_at = (first / "summary.json").stat().st_mtime_ns
+    messages: list[str] = []
+    ds = sw.run_sweep(path, out, workers=1, log=messages.append)
+    assert "2 runs, 1 finished, 1 to run" in messages[0]
+    assert (first / "summary.json").stat().st_mtime_ns == finished_at  # not run twice
+    assert [leg["action"] for leg in json.loads((second / "campaign_legs.json").read_text())] == [
+        "resume"
+    ]
+    assert f"taking over the lock of PID {stale['pid']} on" in (second / "run.log").read_text()
+    assert ds["stop_reason"].values.ravel().tolist() == ["stop_time", "stop_time"]
+    assert not (second / "run.lock").exists()

@@ -335,7 +335,7 @@ def run_sweep(
         runner = run_dask if scheduler is not None else run_pool
         for i, rec in enumerate(runner(jobs, scheduler if scheduler is not None else int(workers))):
             errors[rec["preset"]] = rec["error"]
-            state = rec["error"] or rec.get("stop_reason")
+            state = rec.get("held") or rec["error"] or rec.get("stop_reason")
             say(f"sweep: [{i + 1}/{len(todo)}] {rec['preset']} {rec['action']}: {state}")
     data = _collect(sweep, root, configs, errors)
     _write(data, root / SWEEP_FILE)

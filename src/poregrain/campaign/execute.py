@@ -9,6 +9,7 @@ The sweep runs its runs on the same pools (:func:`run_pool`, :func:`run_dask`).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -20,11 +21,18 @@ from pathlib import Path
 from typing import Any
 
 from poregrain.campaign.legs import LEGS_FILE, append_leg, now, summary_fields
-from poregrain.campaign.plan import CAMPAIGNS, RESUME, SKIP, plan_configs, plan_run
+from poregrain.campaign.plan import CAMPAIGNS, FRESH, RESUME, SKIP, plan_configs, plan_run
 from poregrain.campaign.report import write_report
 from poregrain.errors import ConfigError
 
-__all__ = ["LEGS_FILE", "run_campaign", "run_dask", "run_one", "run_pool"]
+__all__ = ["HELD", "LEGS_FILE", "run_campaign", "run_dask", "run_one", "run_pool"]
+
+
+#: The action of a run whose folder another process holds: not run, said so (``held``).
+HELD = "held"
+
+#: Files of the campaign in a run folder, kept when a fresh run clears an earlier leg.
+CAMPAIGN_FILES = (LEGS_FILE, "run.log")
 
 
 def run_one(preset: str, config: Any, directory: str, action: str, analyze: bool) -> dict:
@@ -34,11 +42,17 @@ def run_one(preset: str, config: Any, directory: str, action: str, analyze: bool
     ``preset``, ``action``, ``stop_reason``, ``simulated_time`` [s], ``steps``,
     ``wall_time_s`` (this leg's simulation, from summary.json), ``leg_wall_s`` (this leg,
     with preparation and analysis) [s], ``error`` (None or one line).
+
+    The worker holds the run folder (:func:`poregrain.run_folder.hold_run_folder`) for the
+    whole leg, and plans the run again under the lock (:func:`plan_run`), so a run that
+    another worker finished meanwhile is skipped and one that another process is writing is
+    not touched: then ``action`` is ``"held"`` and ``held`` names the holder.
     """
+    from poregrain.errors import RunFolderBusyError, StorageError
+    from poregrain.run_folder import hold_run_folder
     from poregrain.runner import run_case
 
     root = Path(directory)
-    root.mkdir(parents=True, exist_ok=True)
     log_path = root / "run.log"
 
     def log(text: str) -> None:
@@ -55,24 +69,58 @@ def run_one(preset: str, config: Any, directory: str, action: str, analyze: bool
         "host": os.uname().nodename,
         "pid": os.getpid(),
     }
+    hold = contextlib.ExitStack()
     try:
-        log(f"campaign: {action} {preset}")
-        if action != SKIP:
-            (root / "summary.json").unlink(missing_ok=True)
-            run_case(config, root, resume=action == RESUME, progress=False, log=log)
+        hold.enter_context(hold_run_folder(root, log))
+    except RunFolderBusyError as err:  # another process writes it: leave it alone
+        record["action"] = HELD
+        record["held"] = f"in use by {_holder(err)}; not run here"
+        record["leg_wall_s"] = time.perf_counter() - t0
         summary_fields(record, root)
-        if analyze:
-            from poregrain.analysis.run_analysis import write_analysis
-
-            write_analysis(root)
-    except Exception as err:  # a failed run must not stop the campaign
+        return record
+    except StorageError as err:
         record["error"] = f"{type(err).__name__}: {err}".splitlines()[0]
-        log("campaign: failed\n" + traceback.format_exc())
-        summary_fields(record, root)
-    record["leg_wall_s"] = time.perf_counter() - t0
-    if action != SKIP:
-        append_leg(root, record)
+        record["leg_wall_s"] = time.perf_counter() - t0
+        return record
+    with hold:
+        try:
+            log(f"campaign: {action} {preset}")
+            now_planned = plan_run(root, config)  # under the lock: the folder as it is now
+            if now_planned != action:
+                log(f"campaign: planned {action}, now {now_planned} (the folder changed)")
+                action = record["action"] = now_planned
+            if action != SKIP:
+                (root / "summary.json").unlink(missing_ok=True)
+                run_case(
+                    config,
+                    root,
+                    resume=action == RESUME,
+                    overwrite=action == FRESH,
+                    keep=CAMPAIGN_FILES,
+                    progress=False,
+                    log=log,
+                )
+            summary_fields(record, root)
+            if analyze:
+                from poregrain.analysis.run_analysis import write_analysis
+
+                write_analysis(root)
+        except Exception as err:  # a failed run must not stop the campaign
+            record["error"] = f"{type(err).__name__}: {err}".splitlines()[0]
+            with contextlib.suppress(OSError):
+                log("campaign: failed\n" + traceback.format_exc())
+            summary_fields(record, root)
+        record["leg_wall_s"] = time.perf_counter() - t0
+        if action != SKIP:
+            with contextlib.suppress(OSError):
+                append_leg(root, record)
     return record
+
+
+def _holder(err: Any) -> str:
+    from poregrain.run_folder import describe_holder
+
+    return describe_holder(getattr(err, "holder", {}) or {})
 
 
 def run_campaign(
@@ -174,6 +222,9 @@ def run_campaign(
         runner = run_dask if scheduler is not None else run_pool
         for rec in runner(jobs, scheduler if scheduler is not None else int(workers)):
             records[rec["preset"]] = rec
+            if rec.get("held"):
+                say(f"campaign {name}: {rec['preset']} skipped: {rec['held']}")
+                continue
             state = rec["error"] or rec.get("stop_reason")
             say(f"campaign {name}: {rec['preset']} done ({state}, {rec['leg_wall_s']:.1f} s)")
     ordered = {p: records[p] for p in names if p in records}
