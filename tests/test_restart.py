@@ -3,6 +3,7 @@ result must be bit-identical to an uninterrupted run of the same length."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -81,6 +82,11 @@ def _interrupt(tmp: Path, sig: int) -> Path:
     # the documented exit status: SIGTERM → 143 (128 + 15); SIGKILL cannot be caught
     assert proc.returncode == (143 if sig == signal.SIGTERM else -signal.SIGKILL)
     assert not (out / "summary.json").exists()
+    lock = out / "run.lock"  # removed by a run that ends; a killed one leaves it, stale
+    if sig == signal.SIGKILL:
+        assert json.loads(lock.read_text())["pid"] == proc.pid
+    else:
+        assert not lock.exists()
     return out
 
 
@@ -93,6 +99,7 @@ def test_sigkill_then_resume_is_bit_identical(reference, tmp_path):
         text=True,
     )
     assert res.returncode == 0, res.stderr
+    assert "taking over the lock of PID" in res.stderr and "its process is gone" in res.stderr
     _same(reference, out)
 
 
