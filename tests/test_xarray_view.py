@@ -19,14 +19,41 @@ def test_open_run_time_series(tmp_path):
     ds = open_run(tmp_path)
     ts = read_timeseries(tmp_path)
     assert ds.sizes["time"] == len(ts["time"])
-    np.testing.assert_array_equal(ds.time.values, ts["time"])
+    np.testing.assert_array_equal(ds.time_seconds.values, ts["time"])  # exactly as stored
     np.testing.assert_array_equal(ds.friction.values, ts["friction"])
-    assert ds.time.attrs["units"] == "s"
+    np.testing.assert_array_equal(ds.iteration.values, ts["iteration"])
+    assert ds.time_seconds.attrs["units"] == "s"
     assert ds.pressure_mean.attrs["units"] == "Pa"
     assert ds.attrs["seed"] == 7
     assert json.loads(ds.attrs["config"])["grains"]["n"] == 96
-    late = ds.friction.sel(time=slice(0.05, None))
-    assert late.sizes["time"] == np.count_nonzero(ts["time"] >= 0.05)
+    late = ds.friction.sel(time=slice("50ms", None))
+    assert late.sizes["time"] == np.count_nonzero(ts["time"] >= 0.05 - 1e-12)
+
+
+def test_open_run_time_is_a_duration_in_cf_seconds(tmp_path):
+    make_run(tmp_path, steps=100)
+    ds = open_run(tmp_path)
+    assert ds.time.dtype == np.dtype("timedelta64[ns]")
+    assert ds.time.encoding["units"] == "seconds"
+    seconds = ds.time.values / np.timedelta64(1, "s")
+    np.testing.assert_allclose(seconds, read_timeseries(tmp_path)["time"], rtol=0, atol=5e-10)
+    ds.to_netcdf(tmp_path / "copy.nc", engine="h5netcdf")
+    with xr.open_dataset(tmp_path / "copy.nc", engine="h5netcdf") as back:
+        assert back.time.dtype == np.dtype("timedelta64[ns]")  # decoded as a duration again
+        assert back.time.encoding["units"] == "seconds"
+        np.testing.assert_array_equal(back.time.values, ds.time.values)
+
+
+def test_open_run_is_lazy(tmp_path):
+    dask = pytest.importorskip("dask.array")
+    make_run(tmp_path, steps=100)
+    ds = open_run(tmp_path)
+    assert all(isinstance(v.data, dask.Array) for v in ds.data_vars.values())
+    (tmp_path / "output.h5").rename(tmp_path / "moved.h5")  # nothing read yet, nothing held
+    with pytest.raises(OSError):
+        ds.friction.compute()
+    (tmp_path / "moved.h5").rename(tmp_path / "output.h5")
+    np.testing.assert_array_equal(ds.friction.values, read_timeseries(tmp_path)["friction"])
 
 
 def test_open_fields_grids_and_grains(tmp_path):

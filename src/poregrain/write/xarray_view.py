@@ -1,10 +1,13 @@
 """Labelled views of a run's output as :class:`xarray.Dataset` objects.
 
-``open_run`` gives the time series on a ``time`` coordinate [s] (read into memory);
-``open_fields`` gives the snapshots, lazily (dask arrays, one chunk per snapshot): fluid
-fields on ``(time, y, x)`` and grain arrays on ``(time, grain)``. Every
-variable carries ``units`` and ``long_name`` attrs, and the dataset attrs carry the run's
-metadata (version, seed, dt [s], the resolved configuration as JSON).
+``open_run`` gives the time series, lazily (dask arrays of :data:`ROWS_PER_CHUNK` rows), on a
+``time`` coordinate that is a duration since the run's start (``timedelta64[ns]``, encoded
+as CF ``units = "seconds"``, so xarray writes and reads it back as a duration), with the
+exact simulated time in seconds beside it (``time_seconds``); ``open_fields`` gives the
+snapshots, lazily (dask arrays, one chunk per snapshot): fluid fields on ``(time, y, x)``
+and grain arrays on ``(time, grain)``, ``time`` in seconds [s]. Every variable carries
+``units`` and ``long_name`` attrs, and the dataset attrs carry the run's metadata (version,
+seed, dt [s], the resolved configuration as JSON).
 
 ``output.h5`` is itself a netCDF-4/CF file: without poregrain,
 ``xarray.open_dataset("runs/demo/output.h5", chunks={})`` opens the time series and the fluid
@@ -14,7 +17,7 @@ fields (dims ``time``, ``snapshot_time``, ``y``, ``x``), and
 Example:
     >>> from poregrain.write.xarray_view import open_run  # doctest: +SKIP
     >>> run = open_run("runs/demo")                        # doctest: +SKIP
-    >>> run.friction.sel(time=slice(0.25, None)).mean()    # doctest: +SKIP
+    >>> run.friction.sel(time=slice("250ms", None)).mean()  # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -34,10 +37,14 @@ from poregrain.write.output_layout import (
     _grouped_layout,
     _h5py,
     _plain_attrs,
+    _series_names,
 )
-from poregrain.write.readers import find_output, open_for_reading, read_metadata, read_timeseries
+from poregrain.write.readers import find_output, open_for_reading, read_metadata
 
-__all__ = ["open_fields", "open_run"]
+__all__ = ["ROWS_PER_CHUNK", "open_fields", "open_run"]
+
+#: Rows of the time series per dask chunk of :func:`open_run` (a scalar column: 512 KiB).
+ROWS_PER_CHUNK = 65536
 
 _GRAIN_FIELDS = ("radius", "omega", "group", "contact_stress")
 _VECTOR_FIELDS = ("position", "velocity")
@@ -66,26 +73,76 @@ def _dataset_attrs(path: str | os.PathLike) -> dict[str, Any]:
     return attrs
 
 
+class _Column:
+    """One time-series variable as an array that dask reads in slices; each read opens and
+    closes the file, so a lazy dataset holds no file handle."""
+
+    def __init__(self, path: str, name: str, shape: tuple[int, ...], dtype: Any) -> None:
+        self.path, self.name = path, name
+        self.shape, self.dtype, self.ndim = shape, np.dtype(dtype), len(shape)
+
+    def __getitem__(self, key: Any) -> np.ndarray:
+        with open_for_reading(self.path) as f:
+            return np.asarray(f[self.name][key], dtype=self.dtype)
+
+
+def _duration(seconds: np.ndarray) -> np.ndarray:
+    """Seconds [float] as ``timedelta64[ns]`` (rounded to the nanosecond)."""
+    return np.round(np.asarray(seconds, dtype=float) * 1e9).astype("timedelta64[ns]")
+
+
 def open_run(directory: str | os.PathLike) -> Any:
-    """The run's time series as an :class:`xarray.Dataset` on a ``time`` coordinate.
+    """The run's time series as a lazy :class:`xarray.Dataset` on a ``time`` coordinate.
+
+    Only the times and the variables' shapes are read here; every variable is a dask array
+    of :data:`ROWS_PER_CHUNK` rows, read (opening and closing the file) when computed, so a
+    long run does not have to fit in memory and a running simulation's file can be opened.
 
     Args:
         directory: run folder holding ``output.h5`` (or the file itself).
 
     Returns:
-        Dataset with coordinate ``time`` [s], variable ``iteration`` and one variable per
-        stored diagnostic (``friction``, ``porosity``, ``pressure_mean`` [Pa], ...), each
-        with ``units``/``long_name`` attrs. Array outputs get extra dims ``<name>_dim_k``.
+        Dataset on the dimension ``time``: the coordinate ``time`` is the simulated time as a
+        duration since the run's start (``timedelta64[ns]``; ``encoding["units"] =
+        "seconds"``, so ``to_netcdf`` stores CF seconds that xarray decodes as a duration
+        again; select with ``sel(time=slice("250ms", None))``), the coordinate
+        ``time_seconds`` the same times in seconds [s], exactly as stored; variable
+        ``iteration`` and one variable per stored diagnostic (``friction``, ``porosity``,
+        ``pressure_mean`` [Pa], ...), each with ``units``/``long_name`` attrs. Array
+        outputs get extra dims ``<name>_dim_k``.
     """
+    import dask.array as da
     import xarray as xr
 
-    arrays, stored = read_timeseries(directory, with_attrs=True)
-    time = arrays.pop("time", np.zeros(0))
-    data_vars = {}
-    for name, values in arrays.items():
-        dims = ("time", *(f"{name}_dim_{k}" for k in range(values.ndim - 1)))
-        data_vars[name] = xr.Variable(dims, values, attrs=_attrs(name, stored.get(name)))
-    coords = {"time": xr.Variable("time", time, attrs=_attrs("time", stored.get("time")))}
+    _h5py()
+    path = find_output(directory)
+    data_vars: dict[str, Any] = {}
+    with open_for_reading(path) as f:
+        grouped = _grouped_layout(f)
+        group = f["timeseries"] if grouped else f
+        names = list(group) if grouped else _series_names(f)
+        seconds = np.asarray(group["time"][()], dtype=float) if "time" in names else np.zeros(0)
+        time_attrs = _attrs("time", _plain_attrs(group["time"]) if "time" in names else None)
+        rows = len(seconds)
+        order = [n for n in ("iteration",) if n in names]
+        order += [n for n in names if n not in order and n != "time"]
+        for name in order:
+            stored = group[name]
+            shape = (rows, *stored.shape[1:])
+            where = f"timeseries/{name}" if grouped else name
+            column = _Column(str(path), where, shape, stored.dtype)
+            chunks = (max(1, min(rows, ROWS_PER_CHUNK)), *stored.shape[1:])
+            array = da.from_array(column, chunks=chunks, name=False, asarray=False, lock=False)
+            dims = ("time", *(f"{name}_dim_{k}" for k in range(stored.ndim - 1)))
+            data_vars[name] = xr.Variable(dims, array, attrs=_attrs(name, _plain_attrs(stored)))
+    time = xr.Variable(
+        "time", _duration(seconds), attrs={"long_name": "simulated time since the run's start"}
+    )
+    time.encoding = {"units": "seconds", "dtype": "float64"}
+    coords = {
+        "time": time,
+        "time_seconds": xr.Variable("time", seconds, attrs=time_attrs),
+    }
     return xr.Dataset(data_vars, coords=coords, attrs=_dataset_attrs(directory))
 
 
