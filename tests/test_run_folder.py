@@ -116,6 +116,8 @@ def test_out_naming_a_file_is_a_one_line_error(tmp_path, capsys):
     path.write_text("x")
     code, err = _run(capsys, *TINY, "--out", str(path))
     assert code == 2 and "is a file" in _one_line_error(err)
+    code, err = _run(capsys, *TINY, "--out", str(path / "run"))  # a folder below a file
+    assert code == 2 and "is a file" in _one_line_error(err)
 
 
 def test_resume_of_a_finished_run_does_nothing(finished, capsys):

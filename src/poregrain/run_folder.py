@@ -332,8 +332,12 @@ def acquire_run_folder(
     lock_path = folder / LOCK_FILE
     try:
         folder.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise ConfigError(f"--out {folder} is a file, not a folder", "out", str(folder)) from None
+    except (FileExistsError, NotADirectoryError):
+        raise ConfigError(
+            f"--out {folder} is not a folder (it, or a folder above it, is a file)",
+            "out",
+            str(folder),
+        ) from None
     except OSError as err:
         raise StorageError(
             f"cannot create the run folder {folder}: {_reason(err)}", folder
