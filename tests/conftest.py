@@ -3,6 +3,11 @@
 ``--slow``: tests marked ``@pytest.mark.slow`` (physics validation, long runs) are skipped
 unless pytest is given ``--slow`` (``make slow``).
 
+Tests marked ``@pytest.mark.threads`` run the multi-threaded drivers. They run last, and at
+the start of the session a background process (``tests/warm_kernels.py``) compiles those
+drivers into the kernel cache on the other core, so that they are loaded, not compiled,
+when their tests come (``POREGRAIN_TEST_WARMUP=0`` turns this off).
+
 ``random_walk_model``: a factory for :class:`RandomWalkModel`, a deterministic stand-in for
 ``poregrain.Model`` that follows its protocol (``advance`` may return early, RNG state in
 ``get_state``), for testing the simulation machinery without physics.
@@ -10,7 +15,11 @@ unless pytest is given ``--slow`` (``make slow``).
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,13 +34,35 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     )
 
 
+_WARMUP: list[subprocess.Popen] = []
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    if config.getoption("--slow"):
-        return
-    skip = pytest.mark.skip(reason="slow test: run with --slow")
-    for item in items:
-        if "slow" in item.keywords:
-            item.add_marker(skip)
+    # the multi-threaded tests last (stable order otherwise), their kernels warmed meanwhile
+    items.sort(key=lambda item: "threads" in item.keywords)
+    if not config.getoption("--slow"):
+        skip = pytest.mark.skip(reason="slow test: run with --slow")
+        for item in items:
+            if "slow" in item.keywords:
+                item.add_marker(skip)
+    threaded = [i for i in items if "threads" in i.keywords and "slow" not in i.keywords]
+    if threaded and os.environ.get("POREGRAIN_TEST_WARMUP", "1") != "0" and not _WARMUP:
+        warm = Path(__file__).with_name("warm_kernels.py")
+        _WARMUP.append(
+            subprocess.Popen(
+                [sys.executable, str(warm)],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                start_new_session=True,
+            )
+        )
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    for proc in _WARMUP:
+        if proc.poll() is None:
+            proc.terminate()
+        proc.wait()
 
 
 class RandomWalkModel:

@@ -3,10 +3,17 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
-from poregrain.bench import format_bench, main_json, run_bench
+import pytest
+
+from poregrain.bench import compare, format_bench, main_json, run_bench
+from poregrain.cli import main
+
+BASELINE = Path(__file__).resolve().parents[1] / "bench" / "baseline.json"
 
 
+@pytest.mark.threads
 def test_bench_reports_the_documented_keys():
     r = run_bench(steps=300, warmup=300, repeats=1, rows=12)
     for key in (
@@ -39,3 +46,64 @@ def test_bench_reports_the_documented_keys():
     assert r["coupled_substeps"] == 1  # the default: every step
     assert 1 <= r["coupled_auto_substeps"] <= 8
     assert json.loads(main_json(r))["grains"] == r["grains"]
+
+
+def _result(scale: float, **phase_us: float) -> dict:
+    """A bench result whose machine is ``scale`` times slower than the baseline's."""
+    phases = {"neighbours": 1.0, "forces": 60.0, "integration": 9.0, "walls": 0.2, "output": 0.3}
+    phases.update(phase_us)
+    return {
+        "reference_us": 100.0 * scale,
+        "reference_version": 1,
+        "phase_us": {k: v * scale for k, v in phases.items()},
+        "step_us": sum(phases.values()) * scale,
+        "coupled_over_dry": 1.5,
+    }
+
+
+def test_compare_normalises_by_the_reference_kernel():
+    base = _result(1.0)
+    report, ok = compare(_result(2.0), base)  # a machine twice as slow, the same code
+    assert ok, report
+    assert "+0.0 %" in report
+
+
+def test_compare_fails_a_phase_more_than_15_percent_slower():
+    base = _result(1.0)
+    report, ok = compare(_result(1.3, integration=9.0 * 1.2), base)
+    assert not ok
+    line = next(x for x in report.splitlines() if x.strip().startswith("integration"))
+    assert "+20.0 %" in line and "SLOWER" in line
+    _, ok = compare(_result(1.0, integration=9.0 * 1.1), base)
+    assert ok
+
+
+def test_compare_reports_but_does_not_judge_tiny_phases():
+    base = _result(1.0)
+    report, ok = compare(_result(1.0, walls=0.4), base)  # +100 %, but 0.3 % of the step
+    assert ok
+    assert "not judged" in next(x for x in report.splitlines() if "walls" in x)
+
+
+def test_compare_refuses_a_baseline_of_another_yardstick():
+    base = _result(1.0)
+    base["reference_version"] = 0
+    with pytest.raises(ValueError, match="reference_version"):
+        compare(_result(1.0), base)
+    with pytest.raises(ValueError, match="reference_us"):
+        compare(_result(1.0), {"phase_us": {}})
+
+
+def test_cli_compare_with_an_unreadable_baseline_exits_2(tmp_path, capsys):
+    bad = tmp_path / "baseline.json"
+    bad.write_text("{not json")
+    assert main(["bench", "--compare", str(bad)]) == 2
+    assert "--compare" in capsys.readouterr().err
+    assert main(["bench", "--compare", str(tmp_path / "missing.json")]) == 2
+
+
+def test_the_committed_baseline_can_be_compared_with():
+    baseline = json.loads(BASELINE.read_text())
+    report, ok = compare(baseline, baseline)
+    assert ok and "+0.0 %" in report
+    assert baseline["rows"] == 70 and baseline["reference_version"] == 1

@@ -192,6 +192,7 @@ def test_main_cli_knows_campaign() -> None:
     assert args.func is campaign._campaign_command
 
 
+@pytest.mark.slow  # a Dask cluster of worker processes (about 25 s); the sweep tests Dask too
 def test_dask_local_cluster(tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(

@@ -106,6 +106,7 @@ def _coupled_run(layer, parallel, use_team=True, substeps=1, threads=None, steps
     return model
 
 
+@pytest.mark.threads
 @needs_threads
 @pytest.mark.parametrize("substeps, grain_force", [(1, "central"), (3, "central"), (1, "adjoint")])
 def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps, grain_force):
@@ -124,6 +125,7 @@ def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps, grain_fo
     assert team.fluid.field.clock[0] == serial.fluid.field.clock[0]  # the sub-step clock
 
 
+@pytest.mark.threads
 @needs_threads
 def test_coupled_with_fewer_threads_than_blocks_runs_the_two_region_kernel(layer36):
     reference = _coupled_run(layer36, True, use_team=False, steps=200)
@@ -133,6 +135,7 @@ def test_coupled_with_fewer_threads_than_blocks_runs_the_two_region_kernel(layer
     assert np.array_equal(model.fluid.field.pressure, reference.fluid.field.pressure)
 
 
+@pytest.mark.threads
 @needs_threads
 def test_parallel_coupled_restart_is_bit_identical(layer36):
     """Everything the multi-threaded coupled step carries from one call to the next is in
@@ -150,6 +153,7 @@ def test_parallel_coupled_restart_is_bit_identical(layer36):
             assert np.array_equal(a[key], b[key]), key
 
 
+@pytest.mark.threads
 @needs_threads
 def test_switching_between_team_and_two_region_kernels_keeps_the_forces(layer36):
     """A run that goes from the one-region to the two-region kernels (threads taken away)

@@ -8,10 +8,12 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from poregrain.write.hdf5 import read_snapshot
 
 
+@pytest.mark.slow  # compiles every kernel afresh in a subprocess (about a minute)
 def test_fresh_compile_and_cached_give_identical_runs(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
     env.setdefault("POREGRAIN_CACHE", str(tmp_path / "packings"))

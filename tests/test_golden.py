@@ -27,7 +27,10 @@ def test_the_prepared_layer_is_the_golden_one(golden, start):
 
 
 @needs_threads
-@pytest.mark.parametrize("execution", list(EXECUTION))
+@pytest.mark.parametrize(
+    "execution",
+    [e if e == "serial" else pytest.param(e, marks=pytest.mark.threads) for e in EXECUTION],
+)
 @pytest.mark.parametrize("physics", list(PHYSICS))
 def test_steps_are_bit_identical_to_the_golden_results(golden, start, physics, execution):
     got = run_case(start, physics, execution)

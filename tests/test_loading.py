@@ -137,6 +137,7 @@ def test_stress_above_what_a_layer_carries_is_refused(layer):
         _model(layer, Loading("stress", stress=5 * 2.4e6))
 
 
+@pytest.mark.threads
 @pytest.mark.parametrize("kind", ["spring_slider", "cyclic"])
 def test_every_driver_runs_the_loading(layer, kind):
     """The loading law sits in the walls' update every driver calls: the dry team

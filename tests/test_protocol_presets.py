@@ -22,8 +22,10 @@ def test_presets_lists_the_protocols(capsys):
 @pytest.mark.parametrize("name", PROTOCOLS)
 def test_protocol_preset_runs_with_a_short_duration(tmp_path, name):
     out = tmp_path / name
-    rc = main(["run", "--preset", name, "--set", "run.duration=0.005", "--out", str(out),
-               "--no-progress", "--no-figures"])  # fmt: skip
+    # a thinner layer than the presets' (prepared in seconds, not a minute): the protocol
+    # and its measures are what is tested, not the layer
+    rc = main(["run", "--preset", name, "--set", "run.duration=0.005", "--set", "layer.rows=8",
+               "--out", str(out), "--no-progress", "--no-figures"])  # fmt: skip
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["stop_reason"] == "stop_time"

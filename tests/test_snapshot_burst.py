@@ -28,7 +28,7 @@ def _times(out) -> list[float]:
     return [float(read_snapshot(out, i)["time"]) for i in snapshot_indices(out)]
 
 
-@pytest.mark.parametrize("parallel", ["false", "true"])
+@pytest.mark.parametrize("parallel", ["false", pytest.param("true", marks=pytest.mark.threads)])
 def test_a_window_adds_snapshots_and_leaves_the_trajectory_alone(
     tmp_path, monkeypatch, parallel
 ) -> None:

@@ -4,10 +4,12 @@ packing cache keeps them and `Model(contact_history=True)` starts from them."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import poregrain as pg
 
 
+@pytest.mark.slow  # prepares a 24x36 frictional layer (about 40 s)
 def test_frictional_packing_starts_at_rest_with_its_springs():
     # the cyclic-soil preset's layer (24x36, 0.15 MPa, compacted with friction 0.5)
     state, box, _ = pg.prepare_layer(24, 36, normal_stress=0.15e6, seed=1, friction=0.5)

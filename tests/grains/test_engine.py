@@ -27,7 +27,7 @@ def gas(n=200, seed=3, speed=1.0):
     return free_grains(pos, vel, radius, length=side * 1.3 * d, contact=HertzMindlin(friction=0.5))
 
 
-@pytest.mark.parametrize("parallel", [False, True])
+@pytest.mark.parametrize("parallel", [False, pytest.param(True, marks=pytest.mark.threads)])
 def test_momentum_conserved_in_periodic_box(parallel):
     model = gas()
     model.parallel = parallel
@@ -69,6 +69,7 @@ def test_same_seed_same_trajectory(packed):
         assert np.array_equal(runs[0][key], runs[1][key]), key
 
 
+@pytest.mark.threads
 def test_parallel_matches_serial_closely(packed):
     state, box, _ = packed
     out = []
@@ -117,6 +118,7 @@ def _sheared(packed, use_team, steps=3000, threads=None):
     return model
 
 
+@pytest.mark.threads
 @needs_threads
 def test_one_region_team_kernel_reproduces_two_region_kernel(packed):
     """Same blocks, same summation order: the spin-barrier kernel must give the same bits,
@@ -129,6 +131,7 @@ def test_one_region_team_kernel_reproduces_two_region_kernel(packed):
         assert np.array_equal(a[key], b[key]), key
 
 
+@pytest.mark.threads
 @needs_threads
 def test_with_fewer_threads_than_blocks_the_two_region_kernel_runs(packed):
     """A model made with 2 blocks, run with 1 thread: the team kernel is not tried (it would
@@ -140,6 +143,7 @@ def test_with_fewer_threads_than_blocks_the_two_region_kernel_runs(packed):
     assert np.array_equal(model.state.position, reference.state.position)
 
 
+@pytest.mark.threads
 @needs_threads
 def test_team_handshake_never_lets_a_lone_block_go_on():
     """The handshake of stepping/barrier.py: with the blocks run concurrently every block goes

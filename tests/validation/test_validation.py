@@ -25,6 +25,7 @@ def test_loading_pairs_spread() -> None:
     assert abs(np.corrcoef(eff, total)[0, 1]) < 0.2
 
 
+@pytest.mark.slow  # twelve experiments on 12x36 grains (about 30 s)
 def test_effective_stress_quick() -> None:
     """About 30 s on one core: six dry and six wet experiments on 12 × 36 grains."""
     res = effective_stress.EffectiveStressTest(effective_stress.quick_setup()).run()
