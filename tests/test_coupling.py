@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import poregrain as pg
+from poregrain.grains import parameters as gp
 from threads import advance_with_threads, needs_threads
 
 
@@ -107,7 +108,9 @@ def _coupled_run(layer, parallel, use_team=True, substeps=1, threads=None, steps
 
 
 @needs_threads
-@pytest.mark.parametrize("substeps, grain_force", [(1, "central"), (3, "central"), (1, "adjoint")])
+@pytest.mark.parametrize(
+    "substeps, grain_force", [(1, "central"), (3, "central"), (1, "adjoint"), (3, "adjoint")]
+)
 def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps, grain_force):
     """One parallel region per chunk of coupled steps (per-thread deposit copies, the grid
     solved by one thread while the others compute contacts) against the serial kernel:
@@ -121,6 +124,10 @@ def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps, grain_fo
     assert np.abs(team.state.position - serial.state.position).max() < 1e-9 * 1e-3
     assert np.abs(team.ext - serial.ext).max() < 1e-6 * np.abs(serial.ext).max()
     assert abs(team.wall[8] - serial.wall[8]) < 1e-6 * abs(serial.wall[8])
+    # the adjoint force's x-traction on the (undrained) top wall; none with the central force
+    fx_serial, fx_team = serial.wall[gp.W_FLUID_X_TOP], team.wall[gp.W_FLUID_X_TOP]
+    assert (fx_serial != 0.0) == (grain_force == "adjoint")
+    assert abs(fx_team - fx_serial) <= 1e-6 * abs(fx_serial)
     assert team.fluid.field.clock[0] == serial.fluid.field.clock[0]  # the sub-step clock
 
 

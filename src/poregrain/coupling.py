@@ -19,7 +19,7 @@ from .fluid import layout as fl
 from .fluid.field import FluidField
 from .fluid.pore_fluid import AUTO_SUBSTEPS_PHASE, auto_substeps, fluid_frequency
 from .fluid.pressure import wall_forces
-from .fluid.step import refresh_gradient
+from .fluid.step import refresh_gradient, wall_traction_forces
 from .fluid.transfer import grain_fluid_force
 from .grains import parameters as gp
 
@@ -168,10 +168,10 @@ class CoupledFluid:
         model.ext[:] = 0.0
         model.wall[gp.W_FLUID_TOP] = 0.0
         model.wall[gp.W_FLUID_BOTTOM] = 0.0
-        f.clock[fl.C_FORCE_BOTTOM] = 0.0
-        f.clock[fl.C_FORCE_TOP] = 0.0
-        f.clock[fl.C_RATE_BOTTOM] = 0.0
-        f.clock[fl.C_RATE_TOP] = 0.0
+        model.wall[gp.W_FLUID_X_TOP] = 0.0
+        model.wall[gp.W_FLUID_X_BOTTOM] = 0.0
+        f.clock[fl.C_FORCE_BOTTOM : fl.C_RATE_TOP + 1] = 0.0
+        f.clock[fl.C_FORCE_X_BOTTOM : fl.C_RATE_X_TOP + 1] = 0.0
         if f.iparams[fl.IP_MODE] == fl.MODE_COUPLED:
             gx = fl._node_block(f.work, 0, f.nx, f.ny)
             gy = fl._node_block(f.work, 1, f.nx, f.ny)
@@ -185,6 +185,12 @@ class CoupledFluid:
             model.wall[gp.W_FLUID_BOTTOM] = fb
             f.clock[fl.C_FORCE_BOTTOM] = fb
             f.clock[fl.C_FORCE_TOP] = ft
+            if adjoint:  # the x-traction on the wall grains (face sums of the last deposit)
+                fxb, fxt = wall_traction_forces(gx.reshape(-1), f.work, f.nx, f.ny)
+                model.wall[gp.W_FLUID_X_TOP] = fxt
+                model.wall[gp.W_FLUID_X_BOTTOM] = fxb
+                f.clock[fl.C_FORCE_X_BOTTOM] = fxb
+                f.clock[fl.C_FORCE_X_TOP] = fxt
         f.held[0] = model.ext  # the line of the extrapolation starts here, flat
         f.held[1] = 0.0
 

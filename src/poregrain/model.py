@@ -365,7 +365,10 @@ class Model:
         """Scalars of the time series (SI units): porosity [-], wall_height [m],
         shear_stress τ [Pa], normal_stress (contacts on the top wall) [Pa], friction
         μ_a = τ/σ_n [-], coordination [-], kinetic_energy [J]; with a fluid also
-        pressure_mean/min/max [Pa] and porosity_rate [1/s]."""
+        pressure_mean/min/max [Pa] and porosity_rate [1/s], and with the adjoint grain force
+        fluid_shear_stress τ_f = −F_x/(L_x h) [Pa], the fluid's x-traction on the top wall's
+        grains. τ and μ_a are the contacts' (the paper's μ_a = τ/σ_n from the forces the
+        grains put on the wall); the wall's whole resistance to shear is τ + τ_f."""
         s = self.state
         area = self.box.area
         sigma = self.walls.normal_stress
@@ -399,6 +402,8 @@ class Model:
             out.update(self.energy_terms(ke))
         if self.fluid is not None:
             out.update(self.fluid.diagnostics())
+            if self.fluid.params.grain_force == "adjoint":  # (the central force has none)
+                out["fluid_shear_stress"] = float(-self.wall[gp.W_FLUID_X_TOP] / area)
         return out
 
     def kinetic_energy(self) -> float:
@@ -540,7 +545,7 @@ class Model:
         s.omega[:] = state["omega"]
         wall = np.asarray(state["wall"])
         self.wall[:] = 0.0
-        self.wall[: wall.size] = wall  # (states before 2026-12-16 lack the loading's slots)
+        self.wall[: wall.size] = wall  # (older states lack the loading's, x-traction's slots)
         self.disp[:] = state["disp"]
         self.ext[:] = state["ext"]
         self.box.y_top = float(state["box"][2])

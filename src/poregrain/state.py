@@ -135,8 +135,10 @@ class WallState:
 
     State: ``y_bottom``, ``y_top`` [m], ``v_top`` [m/s] (vertical speed of the top wall),
     ``travel`` [m] (x travel of the top wall), ``fluid_top``, ``fluid_bottom`` [N] (fluid
-    forces along +y on the walls, computed at the end of a step for the next). Outputs of the
-    last step: ``contact_top``, ``contact_bottom`` (F_x, F_y) [N] on each wall.
+    forces along +y on the walls, computed at the end of a step for the next),
+    ``fluid_x_top``, ``fluid_x_bottom`` [N] (the adjoint grain force's x-traction on each
+    wall's grains, likewise; 0 with the central force). Outputs of the last step:
+    ``contact_top``, ``contact_bottom`` (F_x, F_y) [N] on each wall.
     """
 
     def __init__(self, array: np.ndarray) -> None:
@@ -171,6 +173,14 @@ class WallState:
     @property
     def fluid_bottom(self) -> float:
         return self._get(self._gp.W_FLUID_BOTTOM)
+
+    @property
+    def fluid_x_top(self) -> float:
+        return self._get(self._gp.W_FLUID_X_TOP)
+
+    @property
+    def fluid_x_bottom(self) -> float:
+        return self._get(self._gp.W_FLUID_X_BOTTOM)
 
     @property
     def contact_top(self) -> tuple[float, float]:

@@ -318,3 +318,65 @@ def test_state_written_before_the_adjoint_force_restores_as_central():
         results.append(r.get_state())
     for key in ("position", "velocity", "fluid_pressure"):
         assert np.array_equal(results[0][key], results[1][key]), key
+
+
+@pytest.mark.parametrize("grain_force", ["adjoint", "central"])
+def test_checkpoint_written_before_the_wall_x_traction_resumes(tmp_path, grain_force):
+    """A checkpoint file written before the walls' x-traction slots (a 14-slot wall state, a
+    17-slot fluid clock) resumes. Its continuation is the one the code of that time ran:
+    until the next solve the walls' x-traction is 0 (the old state has none), after it the
+    traction is the same as in the continuation of the full state.
+
+    Under constant V_sh (the loading imposes the wall's x motion, so the traction does not
+    move it) both continuations are therefore bit for bit the same trajectory, and after
+    the first step the traction slots agree (adjoint: nonzero, both walls undrained;
+    central: 0). Under a spring-slider the adjoint force's traction moves the wall, so the
+    old state's first step differs by the missing impulse, Δv_x = F_x Δt / M (to 1e-9 of
+    it: the same contact and spring forces, the same arithmetic but one term); the central
+    force's continuation is again bit for bit."""
+    import poregrain as pg
+    from poregrain.grains import parameters as gp
+    from poregrain.write.checkpoint import read_checkpoint, write_checkpoint
+
+    state, box, _ = pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    fluid = pg.PoreFluid(permeability_prefactor=4.6e-13, grain_force=grain_force,
+                         bottom=pg.Undrained(), top=pg.Undrained())  # fmt: skip
+
+    def model(loading=None):
+        return pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
+                        fluid=fluid, loading=loading)  # fmt: skip
+
+    spring = pg.Loading("spring_slider", stiffness=1e11, load_velocity=0.76)
+    for loading in (None, spring):
+        m = model(loading)
+        dt = m.stable_dt()
+        m.advance(300, dt)
+        saved = m.get_state()
+        assert saved["wall"].size == gp.N_WALL == 16 and saved["fluid_clock"].size == 21
+        old = dict(saved, wall=saved["wall"][:14], fluid_clock=saved["fluid_clock"][:17])
+        payload = {"format_version": 1, "model": old, "clock": {"iteration": 300},
+                   "simulation": {}, "operations": {}}  # fmt: skip
+        old = read_checkpoint(write_checkpoint(tmp_path / str(loading), payload))["model"]
+        runs = []
+        for st in (saved, old):
+            r = model(loading)
+            r.set_state(st)
+            runs.append(r)
+        full, resumed = runs
+        assert resumed.wall[gp.W_FLUID_X_TOP] == 0.0 and resumed.wall.size == 16
+        traction = full.wall[gp.W_FLUID_X_TOP]
+        assert (traction != 0.0) == (grain_force == "adjoint")
+        v_full, v_old = (float(r.wall[gp.W_V_X]) for r in runs)
+        for r in runs:
+            r.advance(1, dt)
+        if loading is None or grain_force == "central":
+            assert resumed.wall[gp.W_FLUID_X_TOP] == full.wall[gp.W_FLUID_X_TOP]
+            for r in runs:
+                r.advance(99, dt)
+            for key in ("position", "velocity", "fluid_pressure", "wall", "fluid_clock"):
+                a, b = full.get_state()[key], resumed.get_state()[key]
+                assert np.array_equal(a, b), key
+        else:
+            impulse = traction * dt / full.top_wall_mass
+            dv = (full.wall[gp.W_V_X] - v_full) - (resumed.wall[gp.W_V_X] - v_old)
+            assert dv == pytest.approx(impulse, rel=1e-9)

@@ -133,7 +133,8 @@ def test_coupled_audit_fluid_books_and_restart(layer, drained, grain_force):
     # measured: fluid residual −4.9 % (drained), −1.5 % (undrained) of the forcing
     assert abs(t["energy_fluid_residual"]) < 0.1 * forcing
     # measured: coupling residual +19 % (drained), +3 % (undrained) of the forcing; with
-    # the adjoint force −0.01 % and −0.03 % (criterion fixed before: ≤ 5 %)
+    # the adjoint force −0.01 % and −0.07 % (criterion fixed before: ≤ 5 %; the undrained
+    # −0.07 % is the audit's O(Δt) conventions, see the spring-slider test below)
     if grain_force == "adjoint":
         assert abs(t["energy_coupling_residual"]) < 0.01 * forcing
     else:
@@ -174,3 +175,54 @@ def test_audit_leaves_the_trajectory_alone_and_restarts(layer):
         plain.energy_terms()
     assert "energy_residual" in audited.diagnostics()
     assert "energy_residual" not in plain.diagnostics()
+
+
+def test_adjoint_coupling_books_close_with_the_walls_x_traction_under_a_spring_slider(layer):
+    """The adjoint force on the sheared 12×12 layer (k_c = 4.6e-13 m², both walls undrained:
+    the pressure varies along the wall rows), the top wall driven along x by a spring-slider
+    (K = 1e11 Pa/m, load point at 0.76 m/s), so the fluid's x-traction on the wall grains
+    acts in the wall's x dynamics: M Δv_x/Δt = F_contacts + F_drive + F_fluid,x (checked on
+    the last step to 1e-10 of the contact force; the traction is ~1e-5 of it).
+
+    The coupling residual: per solve the adjoint force's power on grains and walls is
+    exactly minus the p dV power (tests/fluid/test_adjoint_force.py), but the audit pairs
+    them with two O(Δt) conventions: the grains' fluid work at the mean of the velocities
+    before and after the kick (−½ Σ F·(v_{n+1} − v_n) Δt against the p dV work at v_{n+1})
+    and the walls' fluid forces after the solve ((F_{n+1} − F_n)·v_wall Δt, along y and
+    along x). Summed step by step and taken out, the rest — the coupling's own residual — is
+    bounded by 1e-5 of the p dV work (4000 steps; measured −9.4e-7, the faces' weights
+    moving between solves). Without the x-traction's power in the walls' fluid work that
+    residual would be larger by the traction's power (measured 3.4e-4 of the p dV work),
+    which the test requires to be above 1e-4: the bound would fail."""
+    state, box, _ = layer
+    fluid = pg.PoreFluid(permeability_prefactor=4.6e-13, grain_force="adjoint",
+                         bottom=pg.Undrained(), top=pg.Undrained())  # fmt: skip
+    loading = pg.Loading("spring_slider", stiffness=1e11, load_velocity=0.76)
+    model = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
+                     fluid=fluid, loading=loading, energy_audit=True)  # fmt: skip
+    dt = model.stable_dt()
+    s, w, nf = model.state, model.wall, model.state.n_free
+    conventions = 0.0
+    x_power = 0.0
+    for _ in range(4000):
+        force = model.ext[:nf].copy()
+        v0 = s.velocity[:nf].copy()
+        fy, fx, vx0 = w[gp.W_FLUID_TOP], w[gp.W_FLUID_X_TOP], w[gp.W_V_X]
+        model.advance(1, dt)
+        vx = w[gp.W_V_X]
+        conventions -= 0.5 * float((force * (s.velocity[:nf] - v0)).sum()) * dt
+        conventions += (w[gp.W_FLUID_TOP] - fy) * w[gp.W_V_TOP] * dt
+        conventions += (w[gp.W_FLUID_X_TOP] - fx) * vx * dt
+        x_power += w[gp.W_FLUID_X_TOP] * vx * dt
+    t = model.energy_terms()
+    forcing = t["work_fluid_forcing"]
+    assert forcing > 0.0
+    own = t["energy_coupling_residual"] - conventions
+    assert abs(own) < 1e-5 * forcing
+    assert abs(x_power) > 1e-4 * forcing
+    # the wall's x dynamics on the last step: contacts, spring and the fluid's traction
+    mass = model.top_wall_mass
+    balance = mass * (vx - vx0) / dt - (w[gp.W_FX_TOP] + w[gp.W_DRIVE] + fx)
+    assert fx != 0.0 and abs(balance) < 1e-10 * abs(w[gp.W_FX_TOP])
+    d = model.diagnostics()
+    assert d["fluid_shear_stress"] == -w[gp.W_FLUID_X_TOP] / model.box.area

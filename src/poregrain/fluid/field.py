@@ -238,7 +238,7 @@ class FluidField:
     def start_audit(self, thickness: float) -> None:
         """Start the fluid side of the energy audit here: the running sums (``C_E_*``) from
         zero, the stored energy now as their reference."""
-        self.clock[K.C_AUDIT : K.N_CLOCK] = 0.0
+        self.clock[K.C_AUDIT : K.C_AUDIT_END] = 0.0
         self.clock[K.C_AUDIT] = 1.0
         self.clock[K.C_E_F0] = self.clock[K.C_E_LAST] = self.stored_energy(thickness)
 

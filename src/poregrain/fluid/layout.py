@@ -6,7 +6,8 @@
   kernel reads such a field at ``rparams[real_slot("name")]`` (so a new kernel-visible fluid
   parameter is its field in ``pore_fluid.py`` and its use in the kernel).
 - ``clock`` (float64, `N_CLOCK`): the fluid's scalar state, the ``C_*`` slots (sub-step
-  clock, solve count, the walls' fluid forces at the last solve and their change per step).
+  clock, solve count, the walls' fluid forces at the last solve and their change per step,
+  the audit's sums, the adjoint force's x-tractions on the walls).
 - ``work`` (float64, `work_size`): node blocks (each ``ny·nx``, row-major, node ``(i, j)`` at
   ``i·nx + j``), line blocks and the staggered velocity sums. Blocks ``B_GX``, ``B_GY`` (the
   cached ∇P/(1−Φ) on the nodes [Pa/m]; with the adjoint force, ``IP_COUPLING =
@@ -108,7 +109,15 @@ C_E_DARCY = 13  # Darcy dissipation Σ_faces Δt (k/η) |ΔP|²-form at the solv
 C_E_BOUNDARY = 14  # work of the boundaries (drained rows' flux, partially drained walls) [J]
 C_E_CAVITATION = 15  # change by the cavitation floor [J]
 C_E_WALLS = 16  # work of the fluid's forces on the moving walls [J]
-N_CLOCK = 17
+#: the adjoint force's x-traction on the wall grains at the last solve [N] and its change
+#: per grain step (extrapolated between solves, as the y forces); 0 with the central force
+C_FORCE_X_BOTTOM = 17
+C_FORCE_X_TOP = 18
+C_RATE_X_BOTTOM = 19
+C_RATE_X_TOP = 20
+N_CLOCK = 21
+#: the audit's slots (reset when an audit starts)
+C_AUDIT_END = C_E_WALLS + 1
 
 # --- work layout ------------------------------------------------------------------------------
 #: Node blocks: 0 gx, 1 gy (the cached ∇P/(1−Φ), state), 2 perm, 3 div / x-face
@@ -117,8 +126,12 @@ N_CLOCK = 17
 #: the free-grain solid area while depositing), 9 vapour (state). Blocks 2–7 are scratch.
 N_NODE_BLOCKS = 10
 #: Line scratch, each max(nx, ny) long: 0 bottom wall area, 1 top wall area, 2 row storage
-#: factors, 3 row diagonals b_0 of the cyclic solve.
+#: factors, 3 row diagonals b_0 of the cyclic solve; from `L_WALL_FACES` (adjoint force
+#: only) the wall grains' x-face sums of the deposit on their own row (`deposit_wall_faces`
+#: of :mod:`poregrain.fluid.transfer`): bottom Σ s A, bottom Σ s A u_x, top Σ s A, top
+#: Σ s A u_x (the first nx entries of blocks 4–7).
 N_LINE_BLOCKS = 9
+L_WALL_FACES = 4
 B_GX, B_GY, B_PERM, B_TX, B_TY, B_ELIM, B_CYC, B_DLOG, B_SOLID = 0, 1, 2, 3, 4, 5, 6, 7, 8
 #: block 9: vapour of the cavitation floor per node, as a volume fraction of the node's pore
 #: volume created while P was held at the floor (state; 0 without a floor)
@@ -164,6 +177,16 @@ def _flat_block(work, k, nx, ny):
 def _line_block(work, nx, ny):
     o = N_NODE_BLOCKS * nx * ny
     return work[o : o + N_LINE_BLOCKS * max(nx, ny)]
+
+
+@njit(inline="always")
+def _wall_face_lines(work, nx, ny):
+    """The wall grains' x-face sums (line blocks `L_WALL_FACES` …, see `N_LINE_BLOCKS`):
+    (W_bottom, N_bottom, W_top, N_top), each of length nx."""
+    m = max(nx, ny)
+    o = N_NODE_BLOCKS * nx * ny + L_WALL_FACES * m
+    return (work[o : o + nx], work[o + m : o + m + nx], work[o + 2 * m : o + 2 * m + nx],
+            work[o + 3 * m : o + 3 * m + nx])  # fmt: skip
 
 
 @njit(inline="always")

@@ -31,10 +31,14 @@ from .layout import (
     C_E_WALLS,
     C_FORCE_BOTTOM,
     C_FORCE_TOP,
+    C_FORCE_X_BOTTOM,
+    C_FORCE_X_TOP,
     C_MEAN_DPHIDT,
     C_N_SOLVES,
     C_RATE_BOTTOM,
     C_RATE_TOP,
+    C_RATE_X_BOTTOM,
+    C_RATE_X_TOP,
     COUPLING_ADJOINT,
     FASTMATH,
     FORCING_POROSITY_RATE,
@@ -65,10 +69,11 @@ from .layout import (
     _flat_block,
     _line_block,
     _velocity_blocks,
+    _wall_face_lines,
     needs_velocity,
     real_slot,
 )
-from .transfer import wall_fluid_forces
+from .transfer import wall_fluid_forces, wall_tractions
 
 #: the cavitation floor of `PoreFluid` [Pa] (NaN: off), a kernel-visible field
 RP_CAVITATION = real_slot("cavitation_pressure")
@@ -511,7 +516,10 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
     blocks, wall velocities ``v_bottom``, ``v_top`` [m/s]): ∇·u_s, Φ, forcing, k(Φ), the ADI
     sweeps, g = ∇P/(1−Φ) on the nodes; returns the fluid forces on the walls (also stored,
     with their change per grain step since the last solve, for the extrapolation between
-    solves; 0 in prescribed mode)."""
+    solves; 0 in prescribed mode). With the adjoint force also the x-tractions on the wall
+    grains (`poregrain.fluid.transfer.wall_tractions`, from the wall grains' face sums that
+    `poregrain.fluid.transfer.deposit_wall_faces` left in the work array), into the clock
+    (``C_FORCE_X_*``, ``C_RATE_X_*``), and their power into the audit's wall work."""
     nx = iparams[IP_NX]
     ny = iparams[IP_NY]
     n = nx * ny
@@ -601,4 +609,21 @@ def fluid_grid(P, phi, phi_prev, clock, work, iparams, rparams, v_bottom, v_top,
     clock[C_RATE_TOP] = rt
     clock[C_FORCE_BOTTOM] = fb
     clock[C_FORCE_TOP] = ft
+    if adjoint:  # the x-traction on the wall grains (the central force has none)
+        fxb = 0.0
+        fxt = 0.0
+        if iparams[IP_MODE] != MODE_PRESCRIBED:
+            wb, nb, wt, nt = _wall_face_lines(work, nx, ny)
+            fxb, fxt, power = wall_tractions(gx, wb, nb, wt, nt, nx, ny)
+            if audit:
+                clock[C_E_WALLS] += power * dt_f
+        rb = 0.0
+        rt = 0.0
+        if substeps > 1:
+            rb = (fxb - clock[C_FORCE_X_BOTTOM]) / substeps
+            rt = (fxt - clock[C_FORCE_X_TOP]) / substeps
+        clock[C_RATE_X_BOTTOM] = rb
+        clock[C_RATE_X_TOP] = rt
+        clock[C_FORCE_X_BOTTOM] = fxb
+        clock[C_FORCE_X_TOP] = fxt
     return fb, ft

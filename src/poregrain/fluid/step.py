@@ -15,9 +15,13 @@ from .layout import (
     C_ELAPSED,
     C_FORCE_BOTTOM,
     C_FORCE_TOP,
+    C_FORCE_X_BOTTOM,
+    C_FORCE_X_TOP,
     C_MEAN_DPHIDT,
     C_RATE_BOTTOM,
     C_RATE_TOP,
+    C_RATE_X_BOTTOM,
+    C_RATE_X_TOP,
     COUPLING_ADJOINT,
     IP_BC_BOTTOM,
     IP_BC_TOP,
@@ -34,10 +38,19 @@ from .layout import (
     _line_block,
     _node_block,
     _velocity_blocks,
+    _wall_face_lines,
     needs_velocity,
 )
 from .pressure import face_gradient_field, fluid_grid, gradient_field, staggered_divergence
-from .transfer import compute_porosity, deposit_grains, extrapolate_range, gather_forces, rate_range
+from .transfer import (
+    compute_porosity,
+    deposit_grains,
+    deposit_wall_faces,
+    extrapolate_range,
+    gather_forces,
+    rate_range,
+    wall_tractions,
+)
 
 
 @njit(inline="always")
@@ -59,6 +72,36 @@ def wall_forces_between(clock):
     c = clock[C_COUNTER]
     return (clock[C_FORCE_BOTTOM] + c * clock[C_RATE_BOTTOM],
             clock[C_FORCE_TOP] + c * clock[C_RATE_TOP])  # fmt: skip
+
+
+@njit(inline="always")
+def wall_tractions_between(clock):
+    """The adjoint force's x-tractions on the walls (bottom, top) [N] ``C_COUNTER`` grain
+    steps after the last solve, on the line through the last two solves (0 with the central
+    force)."""
+    c = clock[C_COUNTER]
+    return (clock[C_FORCE_X_BOTTOM] + c * clock[C_RATE_X_BOTTOM],
+            clock[C_FORCE_X_TOP] + c * clock[C_RATE_X_TOP])  # fmt: skip
+
+
+@njit(inline="always")
+def deposit_walls_faces(fl, pos, vel, radius, n_free, n_bottom, Lx, mean, inv_dtf):
+    """The adjoint force only: the wall grains' x-face sums into the work array
+    (`deposit_wall_faces`), before the deposit moves the reference positions."""
+    if fl.fip[IP_COUPLING] == COUPLING_ADJOINT:
+        nx = fl.fip[IP_NX]
+        wb, nb, wt, nt = _wall_face_lines(fl.work, nx, fl.fip[IP_NY])
+        deposit_wall_faces(wb, nb, wt, nt, pos, vel, fl.ref, radius, n_free, n_bottom, nx,
+                           nx / Lx, mean, inv_dtf, Lx)  # fmt: skip
+
+
+@njit(cache=True)
+def wall_traction_forces(gx, work, nx, ny):
+    """The adjoint force's x-tractions (bottom, top) [N] on the walls from the x-face field
+    ``gx`` (flat) and the wall grains' face sums of the last deposit in ``work``."""
+    wb, nb, wt, nt = _wall_face_lines(work, nx, ny)
+    fb, ft, _ = wall_tractions(gx, wb, nb, wt, nt, nx, ny)
+    return fb, ft
 
 
 @njit(cache=True)
@@ -93,6 +136,9 @@ def fluid_init(P, phi, phi_prev, clock, work, iparams, rparams, pos, radius, n_f
         line = _line_block(work, nx, ny)
         m = max(nx, ny)
         ux, uy = _velocity_blocks(work, nx, ny)
+        wb, nb, wt, nt = _wall_face_lines(work, nx, ny)
+        deposit_wall_faces(wb, nb, wt, nt, pos, pos, pos, radius, n_free, n_bottom, nx, nx / Lx,
+                           False, 0.0, Lx)  # fmt: skip
         deposit_grains(_flat_block(work, B_SOLID, nx, ny), line[0:nx], line[m : m + nx], ux, uy,
                        pos, pos, pos, radius, n_free, n_bottom, nx, ny, nx / Lx,
                        (ny - 1) / (y_top - y_bottom), y_bottom, True, False, 0.0,
@@ -142,7 +188,8 @@ def fluid_step(fl, pos, vel, radius, volume, n_free, n_bottom, Lx, y_bottom, y_t
             prescribed mode), written on solve steps and advanced between them.
 
     Returns:
-        (f_bottom_y, f_top_y): fluid forces on the bottom and top walls along +y [N].
+        (f_bottom_y, f_top_y): fluid forces on the bottom and top walls along +y [N]. The
+        adjoint force's x-tractions on the walls are in the clock (`wall_tractions_between`).
     """
     clock = fl.clock
     work = fl.work
@@ -162,6 +209,7 @@ def fluid_step(fl, pos, vel, radius, volume, n_free, n_bottom, Lx, y_bottom, y_t
     ux, uy = _velocity_blocks(work, nx, ny)
     inv_dx = nx / Lx
     inv_dy = (ny - 1) / (y_top - y_bottom)
+    deposit_walls_faces(fl, pos, vel, radius, n_free, n_bottom, Lx, substeps > 1, 1.0 / dt_f)
     vb, vt = deposit_grains(_flat_block(work, B_SOLID, nx, ny), line[0:nx], line[m : m + nx],
                             ux, uy, pos, vel, fl.ref, radius, n_free, n_bottom, nx, ny, inv_dx,
                             inv_dy, y_bottom, needs_velocity(iparams), substeps > 1, 1.0 / dt_f,

@@ -1,7 +1,8 @@
 """Grain ↔ grid transfer of the pore fluid: deposits of solid area and solid velocity onto the
 nodes (Eqs. 19–22), porosity (Eq. 20), the fluid force −V_i ∇P/(1−Φ) gathered back onto the
-grains (Eq. 8) and the pressure on the wall rows onto the walls; the extrapolation of the
-grain forces between solves (sub-steps)."""
+grains (Eq. 8) or the adjoint force, the pressure on the wall rows onto the walls (and the adjoint
+force's x-traction on the wall grains); the extrapolation of the grain forces between solves
+(sub-steps)."""
 
 from __future__ import annotations
 
@@ -283,6 +284,67 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
         b1 = a * wys
         _add_velocity(uy, 2 * r0 * nx, 2 * nx, j0, j1, wx, a - b1, b1, vy)
     return v_bottom, v_top
+
+
+@njit(inline="always")
+def deposit_wall_faces(wb, nb, wt, nt, pos, vel, ref, radius, n_free, n_bottom, nx, inv_dx,
+                       mean, inv_dtf, length):  # fmt: skip
+    """The wall grains' share of the x-face sums of `deposit_range`, kept apart per wall
+    (overwrites the nx-long ``wb``, ``nb`` (bottom), ``wt``, ``nt`` (top)): on its wall's row
+    (bottom: node row 0, top: row ny − 1) each wall grain p adds its inner half area a_p =
+    πr_p²/2 with the shifted x stencil of the faces (j + ½), ``W_j`` += a_p w_jp, and
+    ``N_j`` += a_p w_jp u_p,x — exactly the terms it adds to those faces' sums in
+    `deposit_range` (u_p,x its velocity or, with ``mean``, (x − ref)·``inv_dtf``; call it
+    before `deposit_range`, which moves ``ref``). The adjoint force's x-traction on a wall
+    is then −Σ_j W_j G_j and its power −Σ_j N_j G_j (`wall_tractions`)."""
+    wb[:] = 0.0
+    nb[:] = 0.0
+    wt[:] = 0.0
+    nt[:] = 0.0
+    n_wall0 = n_free + n_bottom
+    half = 0.5 * length
+    for p in range(n_free, pos.shape[0]):
+        x = pos[p, 0]
+        a = np.pi * radius[p] * radius[p]
+        a *= 0.5
+        if mean:
+            ddx = x - ref[p, 0]
+            ddx = ddx - length if ddx > half else ddx
+            ddx = ddx + length if ddx < -half else ddx
+            vx = ddx * inv_dtf
+        else:
+            vx = vel[p, 0]
+        s0, s1, ws = _x_stencil(x * inv_dx - 0.5, nx)
+        w0 = a - a * ws
+        w1 = a * ws
+        if p < n_wall0:
+            wb[s0] += w0
+            nb[s0] += w0 * vx
+            wb[s1] += w1
+            nb[s1] += w1 * vx
+        else:
+            wt[s0] += w0
+            nt[s0] += w0 * vx
+            wt[s1] += w1
+            nt[s1] += w1 * vx
+
+
+@njit(inline="always")
+def wall_tractions(gx, wb, nb, wt, nt, nx, ny):
+    """The adjoint force's x-traction on the walls [N] from the x-face fields ``gx`` (flat
+    ny·nx, `poregrain.fluid.pressure.face_gradient_field` [Pa]) and the wall grains' face
+    sums of `deposit_wall_faces`: (F_x,bottom, F_x,top, their power [W]) with F_x = −Σ_j W_j
+    G_j on the wall's row and power −Σ_j N_j G_j (= F_x u_x,wall: the transpose of the wall
+    grains' terms in the x-face velocities)."""
+    o = (ny - 1) * nx
+    fb = 0.0
+    ft = 0.0
+    power = 0.0
+    for j in range(nx):
+        fb -= wb[j] * gx[j]
+        ft -= wt[j] * gx[o + j]
+        power -= nb[j] * gx[j] + nt[j] * gx[o + j]
+    return fb, ft, power
 
 
 @njit(inline="always")

@@ -21,7 +21,11 @@ capped speed and drag).
 wall [m], the fluid forces on the top and bottom walls along +y [N] (computed at the end of
 a step, used by the next), the loading's time [s], the top wall's x velocity [m/s] and the
 spring-slider's load point [m]; outputs of the last step — the contact forces (F_x, F_y) on
-the top and on the bottom wall [N] and the loading's driving force along x [N].
+the top and on the bottom wall [N] and the loading's driving force along x [N]; then state
+again: the fluid's x-traction on the top and bottom wall grains [N] (the adjoint force's,
+computed at the end of a step for the next; 0 with the central force). A state with fewer
+slots (written before the loading's or the traction's slots) is read with the missing ones
+at 0 (:meth:`poregrain.model.Model.set_state`).
 
 The loading slots (``R_LOAD_*``, ``I_LOADING``, ``I_N_SEGMENTS``, the segment table after
 ``N_REAL``) are filled by :func:`poregrain.walls.loading.pack`.
@@ -65,7 +69,7 @@ I_LOADING = 5  # the loading kind (poregrain.walls.loading.KINDS)
 I_N_SEGMENTS = 6
 N_INT = 7
 
-# wall: state (0–3, 8–9) and the last step's contact forces (4–7)
+# wall: state (0–3, 8–12, 14–15) and the last step's outputs (4–7, 13)
 W_Y_BOTTOM = 0
 W_Y_TOP = 1
 W_V_TOP = 2
@@ -80,7 +84,9 @@ W_TIME = 10  # time since the loading started [s] (kinds other than constant V)
 W_V_X = 11  # x velocity of the top wall [m/s]
 W_LOAD_POINT = 12  # x of the spring-slider's load point [m]
 W_DRIVE = 13  # the driving force along x of the spring or the imposed stress [N] (output)
-N_WALL = 14
+W_FLUID_X_TOP = 14  # the adjoint force's x-traction on the top wall grains [N] (0: central)
+W_FLUID_X_BOTTOM = 15  # the same on the bottom wall grains [N]
+N_WALL = 16
 
 # energy: the audit's running sums [J] (Model(energy_audit=True); empty when off). Works on
 # the free grains (contacts' forces and torques, the fluid, the body force, the drag), the

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from poregrain.fluid.step import fluid_step
+from poregrain.fluid.step import fluid_step, wall_tractions_between
 from poregrain.grains import engine
 from poregrain.grains.parameters import (
     I_N_BOTTOM,
@@ -19,6 +19,8 @@ from poregrain.grains.parameters import (
     R_LENGTH,
     W_FLUID_BOTTOM,
     W_FLUID_TOP,
+    W_FLUID_X_BOTTOM,
+    W_FLUID_X_TOP,
     W_Y_BOTTOM,
     W_Y_TOP,
 )
@@ -27,12 +29,16 @@ from poregrain.grains.parameters import (
 @njit(inline="always")
 def after_integration(g, rp, ip, wall, fl, fluid_on, dt):
     """The fluid step at the end of a grain step (a no-op when dry): the fluid forces on the
-    grains (``g.ext``) and on the walls for the next step."""
+    grains (``g.ext``) and on the walls (along y and, the adjoint force's, along x) for the
+    next step."""
     if fluid_on:
         fb, ft = fluid_step(fl, g.pos, g.vel, g.radius, g.volume, ip[I_N_FREE], ip[I_N_BOTTOM],
                             rp[R_LENGTH], wall[W_Y_BOTTOM], wall[W_Y_TOP], dt, g.ext)  # fmt: skip
         wall[W_FLUID_TOP] = ft
         wall[W_FLUID_BOTTOM] = fb
+        fxb, fxt = wall_tractions_between(fl.clock)
+        wall[W_FLUID_X_TOP] = fxt
+        wall[W_FLUID_X_BOTTOM] = fxb
 
 
 @njit(inline="always")

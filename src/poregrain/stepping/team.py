@@ -44,7 +44,12 @@ from poregrain.fluid.layout import (
     velocity_size,
 )
 from poregrain.fluid.pressure import fluid_grid
-from poregrain.fluid.step import tick, wall_forces_between
+from poregrain.fluid.step import (
+    deposit_walls_faces,
+    tick,
+    wall_forces_between,
+    wall_tractions_between,
+)
 from poregrain.fluid.transfer import (
     deposit_range,
     extrapolate_range,
@@ -63,6 +68,8 @@ from poregrain.grains.parameters import (
     R_Y_MARGIN,
     W_FLUID_BOTTOM,
     W_FLUID_TOP,
+    W_FLUID_X_BOTTOM,
+    W_FLUID_X_TOP,
     W_TIME,
     W_V_TOP,
     W_Y_BOTTOM,
@@ -245,6 +252,15 @@ def solve_grid(dep, g, fl, wall, length, y_bottom, y_top, vb, vt, dt_f):
                         length, y_bottom, y_top, fl.thickness, dt_f)  # fmt: skip
     wall[W_FLUID_TOP] = ft
     wall[W_FLUID_BOTTOM] = fb
+    wall_tractions_to(wall, fl.clock)
+
+
+@njit(inline="always")
+def wall_tractions_to(wall, clock):
+    """The walls' x-tractions (the adjoint force's; `wall_tractions_between`) into ``wall``."""
+    fxb, fxt = wall_tractions_between(clock)
+    wall[W_FLUID_X_TOP] = fxt
+    wall[W_FLUID_X_BOTTOM] = fxb
 
 
 @njit(inline="always")
@@ -335,6 +351,7 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
             fb, ft = wall_forces_between(fl.clock)
             wall[W_FLUID_TOP] = ft
             wall[W_FLUID_BOTTOM] = fb
+            wall_tractions_to(wall, fl.clock)
         # (a solve step: block 0 has fewer pairs; otherwise an even split)
         split = not fluid_on or fresh or substeps == 1
         bnd = t.bounds if split else t.bounds_even
@@ -381,6 +398,8 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
                 fl.clock[C_COUNTER] = counter
                 fl.clock[C_ELAPSED] = elapsed
                 if deposit:
+                    deposit_walls_faces(fl, pos, g.vel, g.radius, n_free, n_bottom, length,
+                                        substeps > 1, 1.0 / dt_f)  # fmt: skip
                     vb, vt = deposit_block(n_free, n, mine, g, fl, n_free, n_bottom, length,
                                            y_bottom, wall[W_Y_TOP], dt_f)  # fmt: skip
         pending = deposit
@@ -421,6 +440,7 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
                 fb, ft = wall_forces_between(fl.clock)
                 wall[W_FLUID_TOP] = ft
                 wall[W_FLUID_BOTTOM] = fb
+                wall_tractions_to(wall, fl.clock)
         result[0] = done
         result[1] = status
         result[2] = where

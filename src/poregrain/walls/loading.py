@@ -8,16 +8,19 @@ along x instead (its vertical motion stays the force balance under σ_n of
 - ``"velocity_steps"``: a velocity history of (duration [s], V [m/s]) segments — velocity
   steps and slide–hold–slide (V = 0 holds); after the last segment its V goes on;
 - ``"spring_slider"``: a load point moving at ``load_velocity`` pulls the wall through a shear
-  spring of ``stiffness`` K per unit area [Pa/m]: ``M ẍ = F_contacts + K A (x_lp − x)``;
+  spring of ``stiffness`` K per unit area [Pa/m]:
+  ``M ẍ = F_contacts + F_fluid + K A (x_lp − x)``;
 - ``"stress"``: an imposed shear stress τ(t) = ``stress`` + ``stress_rate`` t [Pa]:
-  ``M ẍ = F_contacts + τ A``;
+  ``M ẍ = F_contacts + F_fluid + τ A``;
 - ``"cyclic"``: the displacement x(t) = X0 (1 − cos 2πft) with amplitude ``amplitude`` X0 [m]
   and ``frequency`` f [Hz] (peak velocity 2πf X0), optionally with the normal stress
   oscillating by ``normal_amplitude`` [Pa]: σ_n(t) = σ_n + Δσ sin 2πft (a P-wave).
 
-A is the top wall's area L_x h and M its mass. The compiled law `shear_velocity` is called by
-the walls' update of every driver (:func:`poregrain.grains.engine.move_walls`); the wall's
-time, x velocity, load point and driving force are slots of the wall state
+A is the top wall's area L_x h, M its mass and F_fluid the pore fluid's x-traction on the
+wall's grains (with ``fluid.grain_force = "adjoint"``; the central force gives the walls
+none). The compiled law `shear_velocity` is called by the walls' update of every driver
+(:func:`poregrain.grains.engine.move_walls`); the wall's time, x velocity, load point,
+driving force and fluid x-traction are slots of the wall state
 (:mod:`poregrain.grains.parameters`), checkpointed with it.
 """
 
@@ -43,6 +46,7 @@ from poregrain.grains.parameters import (
     R_WALL_AREA,
     R_WALL_MASS,
     W_DRIVE,
+    W_FLUID_X_TOP,
     W_FX_TOP,
     W_LOAD_POINT,
     W_TIME,
@@ -207,8 +211,10 @@ def shear_velocity(wall, rp, ip, dt):
     """The top wall's x velocity [m/s] over the step from ``wall[W_TIME]`` to + ``dt`` [s]:
     imposed (``velocity``, ``velocity_steps``, ``cyclic``: the displacement's exact
     increment over the step, so whole cycles return to zero to round-off) or integrated from
-    the driving force and the contacts on the wall (``spring_slider``, ``stress``; symplectic
-    Euler like the grains). Writes the driving force into ``wall[W_DRIVE]``."""
+    the driving force, the contacts on the wall and the fluid's x-traction on its grains
+    (``spring_slider``, ``stress``; symplectic Euler like the grains; the traction is the
+    adjoint force's, 0 with the central force). Writes the driving force into
+    ``wall[W_DRIVE]``."""
     kind = ip[I_LOADING]
     if kind == VELOCITY:
         return rp[R_V_SHEAR]
@@ -229,7 +235,9 @@ def shear_velocity(wall, rp, ip, dt):
     else:
         drive = rp[R_LOAD_A] + rp[R_LOAD_B] * t
     wall[W_DRIVE] = drive
-    return wall[W_V_X] + (wall[W_FX_TOP] + drive) / rp[R_WALL_MASS] * dt
+    force = wall[W_FX_TOP] + drive
+    force += wall[W_FLUID_X_TOP]  # the adjoint force's x-traction (0 with the central force)
+    return wall[W_V_X] + force / rp[R_WALL_MASS] * dt
 
 
 @njit(inline="always")

@@ -89,6 +89,7 @@ UNITS: dict[str, str] = {
     "load_point": "m",
     "drive_stress": "Pa",
     "normal_load": "Pa",
+    "fluid_shear_stress": "Pa",
     "pressure_mean": "Pa",
     "pressure_centre": "Pa",
     "pressure_min": "Pa",
@@ -156,6 +157,8 @@ LONG_NAMES: dict[str, str] = {
     "load_point": "x of the spring-slider's load point",
     "drive_stress": "driving shear stress of the loading (spring or imposed stress)",
     "normal_load": "imposed normal stress on the top wall",
+    "fluid_shear_stress": "shear stress of the pore fluid on the top wall's grains, −F_x/(L_x h) "
+    "(adjoint grain force; not in μ_a)",
     "pressure_mean": "mean excess pore pressure P̄",
     "pressure_centre": "mean excess pore pressure of the grid's centre row",
     "pressure_min": "minimum excess pore pressure",
