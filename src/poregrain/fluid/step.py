@@ -85,7 +85,7 @@ def wall_tractions_between(clock):
 
 
 @njit(inline="always")
-def deposit_walls_faces(fl, pos, vel, radius, n_free, n_bottom, Lx, mean, inv_dtf):
+def adjoint_wall_faces(fl, pos, vel, radius, n_free, n_bottom, Lx, mean, inv_dtf):
     """The adjoint force only: the wall grains' x-face sums into the work array
     (`deposit_wall_faces`), before the deposit moves the reference positions."""
     if fl.fip[IP_COUPLING] == COUPLING_ADJOINT:
@@ -209,7 +209,7 @@ def fluid_step(fl, pos, vel, radius, volume, n_free, n_bottom, Lx, y_bottom, y_t
     ux, uy = _velocity_blocks(work, nx, ny)
     inv_dx = nx / Lx
     inv_dy = (ny - 1) / (y_top - y_bottom)
-    deposit_walls_faces(fl, pos, vel, radius, n_free, n_bottom, Lx, substeps > 1, 1.0 / dt_f)
+    adjoint_wall_faces(fl, pos, vel, radius, n_free, n_bottom, Lx, substeps > 1, 1.0 / dt_f)
     vb, vt = deposit_grains(_flat_block(work, B_SOLID, nx, ny), line[0:nx], line[m : m + nx],
                             ux, uy, pos, vel, fl.ref, radius, n_free, n_bottom, nx, ny, inv_dx,
                             inv_dy, y_bottom, needs_velocity(iparams), substeps > 1, 1.0 / dt_f,

@@ -45,7 +45,7 @@ from poregrain.fluid.layout import (
 )
 from poregrain.fluid.pressure import fluid_grid
 from poregrain.fluid.step import (
-    deposit_walls_faces,
+    adjoint_wall_faces,
     tick,
     wall_forces_between,
     wall_tractions_between,
@@ -398,7 +398,7 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
                 fl.clock[C_COUNTER] = counter
                 fl.clock[C_ELAPSED] = elapsed
                 if deposit:
-                    deposit_walls_faces(fl, pos, g.vel, g.radius, n_free, n_bottom, length,
+                    adjoint_wall_faces(fl, pos, g.vel, g.radius, n_free, n_bottom, length,
                                         substeps > 1, 1.0 / dt_f)  # fmt: skip
                     vb, vt = deposit_block(n_free, n, mine, g, fl, n_free, n_bottom, length,
                                            y_bottom, wall[W_Y_TOP], dt_f)  # fmt: skip
