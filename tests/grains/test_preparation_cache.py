@@ -7,6 +7,7 @@ import multiprocessing as mp
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from poregrain.grains.preparation import prepare_layer
 
@@ -56,3 +57,20 @@ def test_damaged_cache_file_is_prepared_again(tmp_path):
     np.testing.assert_array_equal(again.position, state.position)
     _, _, report = prepare_layer(**LAYER, cache=tmp_path)
     assert report["from_cache"]
+
+
+def test_a_layer_that_does_not_settle_is_refused_and_not_cached(tmp_path, monkeypatch):
+    """A compaction that stops at its step limit before the layer settled (a tall layer at
+    low σ_n: 24x140 at 2.4 MPa is still at porosity 0.23 after 2e6 steps) is an error, not
+    a layer; here the limit is lowered to a few chunks of a small layer."""
+    from poregrain.errors import ConfigError
+    from poregrain.grains import preparation
+
+    real = preparation.compact
+    monkeypatch.setattr(
+        preparation, "compact", lambda *a, **k: real(*a, **{**k, "max_steps": 4000})
+    )
+    with pytest.raises(ConfigError, match="did not settle") as info:
+        prepare_layer(**LAYER, cache=tmp_path)
+    assert info.value.key == "layer.rows"
+    assert not list(tmp_path.glob("*.npz"))

@@ -345,8 +345,13 @@ def prepare_layer(
 
     Returns:
         (state, box, report) where report holds the porosity, steps and cache file.
+
+    Raises:
+        ConfigError: (naming ``layer.rows``) when the compaction has not settled within its
+            step limit (:func:`compact`'s ``max_steps``); nothing is cached then.
     """
     from ..checks import require, require_choice
+    from ..errors import ConfigError
 
     contact = contact or HertzMindlin()
     require("layer.columns", columns, isinstance(columns, int) and columns >= 3, "an int >= 3")
@@ -376,6 +381,18 @@ def prepare_layer(
         else:
             state, box = loose_packing(columns, rows, diameter, seed, contact.density)
             report = compact(state, box, contact, normal_stress, friction, progress=progress)
+            if not report["settled"]:
+                raise ConfigError(
+                    f"the {columns}x{rows} layer did not settle under sigma_n = "
+                    f"{normal_stress:.3g} Pa in {report['steps']} compaction steps (porosity "
+                    f"{report['porosity']:.4f}, contacts carry "
+                    f"{report['contact_normal_stress'] / normal_stress:.2f} sigma_n): the "
+                    "wall's descent is slowed by the drag on every grain it pushes, so tall "
+                    "layers and low sigma_n compact slowly; use fewer layer.rows or a higher "
+                    "walls.normal_stress",
+                    "layer.rows",
+                    rows,
+                )
             report["dense_porosity"] = report["porosity"]
             if use_cache:
                 _write_cache(path, state, box, report)
