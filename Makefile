@@ -25,10 +25,10 @@ demo: $(STAMP)
 	$(BIN)/poregrain run --out runs/demo --overwrite
 
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest --durations=20
 
 slow: $(STAMP)
-	$(BIN)/python -m pytest --slow -m slow
+	$(BIN)/python -m pytest --slow -m slow --durations=20
 
 bench: $(STAMP)
 	$(BIN)/poregrain bench
