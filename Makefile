@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test slow bench lint format clean clean-cache venv docs
+.PHONY: demo test slow long bench lint format clean clean-cache venv docs
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -27,8 +27,11 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest --durations=20
 
-slow: $(STAMP)
-	$(BIN)/python -m pytest --slow -m slow --durations=20
+slow: $(STAMP)  # the long physics tests (minutes; CI runs them), not the paper-length runs
+	$(BIN)/python -m pytest --slow -m "slow and not long" --durations=20
+
+long: $(STAMP)  # the paper-length runs (U14 for 0.5 s: about 15 min on 2 cores)
+	$(BIN)/python -m pytest --slow -m long --durations=20
 
 bench: $(STAMP)
 	$(BIN)/poregrain bench

@@ -50,6 +50,7 @@ def test_small_loose_undrained_layer_compacts_and_liquefies(tmp_path: Path) -> N
 
 
 @pytest.mark.slow
+@pytest.mark.long  # the paper's U14 for 0.5 s: about 15 min on 2 cores
 def test_u14_preset_starts_loose_and_liquefies(tmp_path: Path) -> None:
     summary, ts = _run(tmp_path, [])
     assert summary["initial_porosity"] == pytest.approx(0.2385, abs=0.01)
