@@ -243,6 +243,7 @@ def test_mean_se() -> None:
     assert mean_se([])[2] == 0
 
 
+@pytest.mark.slow  # a campaign of its own (about 20 s): make slow
 def test_realisations_run_with_their_own_seeds(tmp_path: Path) -> None:
     out = tmp_path / "ens"
     result = campaign.run_campaign(
@@ -295,6 +296,7 @@ def test_only_runs_the_named_realisation_with_its_planned_seed(tmp_path: Path) -
     assert summary["config"]["run"]["seed"] == 2
 
 
+@pytest.mark.slow  # a campaign of its own with its figures (about 20 s): make slow
 def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None:
     out = tmp_path / "pair"
     result = campaign.run_campaign(
