@@ -329,6 +329,7 @@ def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None
     assert "](figures/campaign_fig8.png)" in path.read_text()
 
 
+@pytest.mark.slow  # report, publish and combine of a second campaign (about 15 s)
 def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
     """Judge what is finished without running, publish it, combine published parts."""
     out, _ = finished

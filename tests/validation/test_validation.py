@@ -32,11 +32,13 @@ def test_effective_stress_quick() -> None:
     assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
 
 
+@pytest.mark.slow  # a validation run (CI also runs `poregrain validate all --quick`)
 def test_fluidization_quick() -> None:
     res = fluidization.run(fluidization.quick_setup())
     assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
 
 
+@pytest.mark.slow  # a validation run (CI also runs `poregrain validate all --quick`)
 def test_sedimentation_quick() -> None:
     res = sedimentation.run(sedimentation.quick_setup())
     assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
