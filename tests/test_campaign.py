@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from poregrain import campaign
+from poregrain.campaign.legs import LEGS_FILE as LEGS
 from poregrain.errors import ConfigError
 
 TINY = ("layer.rows=6", "run.output_interval=5e-5", "run.checkpoint_interval=0.05")
@@ -478,3 +479,108 @@ def test_a_held_run_folder_is_skipped_and_said(tmp_path: Path) -> None:
     said = [m for m in messages if m.startswith("campaign table1: D1 skipped: ")]
     assert len(said) == 1 and holder in said[0], messages
     assert list((out / "D1").iterdir()) == []  # the worker wrote nothing into it
+
+
+def test_killed_campaign_rerun_runs_each_run_once(tmp_path: Path) -> None:
+    """kill -9 of the whole campaign (parent and both workers) after two runs finished and
+    while the third runs: the rerun skips the finished runs, takes over the third's stale
+    lock and resumes it from its checkpoint; each run is run (to its end) once.
+
+    Three runs on two workers: the third starts when a worker is free, so there is a run in
+    progress after one finished (two runs started together also end together, each drawing
+    its figures for seconds before its summary.json). The campaign runs in a subprocess
+    of its own process group, through :func:`campaign.run_campaign` as ``poregrain
+    campaign`` calls it, but without the run analysis (about 13 s a run of figures that have
+    nothing to do with the locks)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "table1"
+    code = (
+        "from poregrain.campaign import run_campaign; "
+        f"run_campaign('table1', {str(out)!r}, workers=2, duration=0.001, presets=['U13'], "
+        f"realisations=3, overrides={list(TINY)!r}, analyze=False)"
+    )
+
+    def start(log_name: str) -> subprocess.Popen:
+        with (tmp_path / log_name).open("w") as log:
+            return subprocess.Popen(
+                [sys.executable, "-c", code],
+                stdout=log,
+                stderr=log,
+                start_new_session=True,  # its own process group: the parent and its workers
+            )
+
+    def finished(run: Path) -> bool:  # summary written, leg recorded, lock released
+        return (run / "summary.json").exists() and not (run / "run.lock").exists()
+
+    def running(run: Path) -> bool:  # holds its lock, has a checkpoint, not at its end
+        return (
+            (run / "run.lock").exists()
+            and not (run / "summary.json").exists()
+            and any((run / "checkpoints").glob("checkpoint_*.npz"))
+        )
+
+    runs = [out / "U13" / f"r{i}" for i in (1, 2, 3)]
+    first = start("first.log")
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            done = [r for r in runs if finished(r)]
+            busy = [r for r in runs if running(r)]
+            if len(done) == 2 and busy:
+                break
+            assert first.poll() is None, (tmp_path / "first.log").read_text()[-2000:]
+            assert time.monotonic() < deadline, "no run in progress after two finished"
+            time.sleep(0.005)
+        os.killpg(first.pid, signal.SIGKILL)
+        first.wait(timeout=60)
+    finally:
+        if first.poll() is None:
+            os.killpg(first.pid, signal.SIGKILL)
+    (killed,) = busy
+    assert not (killed / "summary.json").exists(), "the third run finished before the kill"
+    stale = json.loads((killed / "run.lock").read_text())
+    names = ("summary.json", "output.h5", "campaign_legs.json", "run.log")
+    kept = {
+        (run, name): ((run / name).read_bytes(), (run / name).stat().st_mtime_ns)
+        for run in done
+        for name in names
+    }
+
+    again = start("rerun.log")
+    try:
+        assert again.wait(timeout=120) == 0, (tmp_path / "rerun.log").read_text()[-2000:]
+    finally:
+        if again.poll() is None:
+            os.killpg(again.pid, signal.SIGKILL)
+    said = (tmp_path / "rerun.log").read_text()
+    label = {run: f"U13/{run.name}" for run in runs}
+    for run in done:
+        assert f"campaign table1: {label[run]}: skip" in said
+    assert f"campaign table1: {label[killed]}: resume" in said
+    assert "skipped: in use by" not in said  # no run was found held by another process
+    for (run, name), (data, mtime) in kept.items():  # the finished runs were not run again
+        assert (run / name).read_bytes() == data, (run, name)
+        assert (run / name).stat().st_mtime_ns == mtime, (run, name)
+    log = (killed / "run.log").read_text()
+    assert f"taking over the lock of PID {stale['pid']} on" in log
+    assert "no checkpoint in" not in log  # resumed from the killed leg's checkpoint
+    assert log.count("campaign: fresh ") == 1  # the killed leg
+    assert log.count("campaign: resume ") == 1  # and the rerun's: no other worker ran it
+    # the killed leg never ended, so it was never recorded
+    assert [leg["action"] for leg in json.loads((killed / LEGS).read_text())] == ["resume"]
+    for run in done:
+        assert [leg["action"] for leg in json.loads((run / LEGS).read_text())] == ["fresh"]
+        assert (run / "run.log").read_text().count("campaign: ") == 1
+    assert not (killed / "run.lock").exists()
+    report = json.loads((out / "campaign.json").read_text())
+    rows = {row["preset"]: row for row in report["table"]}
+    assert {p: (r["stop_reason"], r["legs"], r["error"]) for p, r in rows.items()} == {
+        label[run]: ("stop_time", 1, None) for run in runs
+    }
+    assert {rows[label[run]]["action"] for run in done} == {"skip"}
+    assert rows[label[killed]]["action"] == "resume"
