@@ -482,6 +482,7 @@ def test_a_held_run_folder_is_skipped_and_said(tmp_path: Path) -> None:
     assert list((out / "D1").iterdir()) == []  # the worker wrote nothing into it
 
 
+@pytest.mark.slow  # a campaign killed and rerun (about 25 s); the sweep's kill test is in make test
 def test_killed_campaign_rerun_runs_each_run_once(tmp_path: Path) -> None:
     """kill -9 of the whole campaign (parent and both workers) after two runs finished and
     while the third runs: the rerun skips the finished runs, takes over the third's stale
