@@ -165,21 +165,22 @@ def compute_porosity(phi, solid_free, pos, radius, n_free, n_bottom, Lx, y_botto
 
 @njit(inline="always")
 def _add_velocity(acc, k, row, c0, c1, w1, a0, a1, v):
-    """Add a grain's area-weighted velocity ``v`` and area to the (num, den) pairs of the
-    four cells (rows k, k + row; columns c0, c1 with weights 1 − w1, w1; row areas a0, a1)."""
+    """Add a grain's area-weighted velocity ``v`` and area to the (num, den) pairs
+    ``acc[c]`` ((cells, 2)) of the four cells (rows k, k + row of cells; columns c0, c1 with
+    weights 1 − w1, w1; row areas a0, a1). Indices as uint64: no negative-index wrap."""
     w = a0 - a0 * w1
-    acc[k + 2 * c0] += w * v
-    acc[k + 2 * c0 + 1] += w
+    acc[uint64(k + c0), 0] += w * v
+    acc[uint64(k + c0), 1] += w
     w = a0 * w1
-    acc[k + 2 * c1] += w * v
-    acc[k + 2 * c1 + 1] += w
+    acc[uint64(k + c1), 0] += w * v
+    acc[uint64(k + c1), 1] += w
     k += row
     w = a1 - a1 * w1
-    acc[k + 2 * c0] += w * v
-    acc[k + 2 * c0 + 1] += w
+    acc[uint64(k + c0), 0] += w * v
+    acc[uint64(k + c0), 1] += w
     w = a1 * w1
-    acc[k + 2 * c1] += w * v
-    acc[k + 2 * c1 + 1] += w
+    acc[uint64(k + c1), 0] += w * v
+    acc[uint64(k + c1), 1] += w
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -208,9 +209,21 @@ def deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
     if velocity:
         ux[:] = 0.0
         uy[:] = 0.0
-    return deposit_range(0, pos.shape[0], solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
-                         n_free, n_bottom, (nx, ny, inv_dx, inv_dy, y_bottom), velocity, mean,
-                         inv_dtf, length)  # fmt: skip
+    n = pos.shape[0]
+    grid = (nx, ny, inv_dx, inv_dy, y_bottom)
+    # the flags as literals (branched once here): a runtime flag tested inside the grain loop,
+    # with a branch that writes another array (``ref``), slows the loop (`block_forces`)
+    if velocity:
+        if mean:
+            return _deposit_body(0, n, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
+                                 n_free, n_bottom, grid, True, True, inv_dtf, length)  # fmt: skip
+        return _deposit_body(0, n, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
+                             n_bottom, grid, True, False, inv_dtf, length)  # fmt: skip
+    if mean:
+        return _deposit_body(0, n, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
+                             n_bottom, grid, False, True, inv_dtf, length)  # fmt: skip
+    return _deposit_body(0, n, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
+                         n_bottom, grid, False, False, inv_dtf, length)  # fmt: skip
 
 
 @njit(inline="always")
@@ -219,62 +232,54 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
     """The body of `deposit_grains` for grains ``lo:hi``, adding into the outputs (not
     zeroed). Wall grains are placed on their wall row; returns (v_bottom, v_top) of the wall
     grains met (0 otherwise)."""
-    nx, ny, inv_dx, inv_dy, y_bottom = grid  # the grid: nodes, 1/spacings [1/m], y_0 [m]
-    n_wall0 = n_free + n_bottom
-    half = 0.5 * length
-    v_bottom = 0.0
-    v_top = 0.0
-    top = ny - 1.0
-    for p in range(lo, hi):
-        x = pos[p, 0]
-        a = np.pi * radius[p] * radius[p]
-        if p < n_free:
-            fy = (pos[p, 1] - y_bottom) * inv_dy
-            fy = 0.0 if fy < 0.0 else fy
-            fy = top if fy > top else fy
-        else:
-            a *= 0.5
-            fy = 0.0 if p < n_wall0 else top
-        fx = x * inv_dx
-        j0, j1, wx = _x_stencil(fx, nx)
-        i0 = int(fy)
-        i0 = ny - 2 if i0 > ny - 2 else i0
-        i0 = 0 if i0 < 0 else i0  # NaN
-        wy = fy - i0
-        a1 = a * wy
-        a0 = a - a1
-        if p < n_free:
-            k = i0 * nx
-            solid[k + j0] += a0 - a0 * wx
-            solid[k + j1] += a0 * wx
-            solid[k + nx + j0] += a1 - a1 * wx
-            solid[k + nx + j1] += a1 * wx
-        elif p < n_wall0:
-            wall_b[j0] += a - a * wx
-            wall_b[j1] += a * wx
-        else:
-            wall_t[j0] += a - a * wx
-            wall_t[j1] += a * wx
-        if mean:
-            ddx = x - ref[p, 0]
-            ddx = ddx - length if ddx > half else ddx
-            ddx = ddx + length if ddx < -half else ddx
-            vx = ddx * inv_dtf
-            vy = (pos[p, 1] - ref[p, 1]) * inv_dtf
-            ref[p, 0] = x
-            ref[p, 1] = pos[p, 1]
-        else:
-            vx = vel[p, 0]
-            vy = vel[p, 1]
-        if not velocity:
-            continue
-        if p == n_free:
-            v_bottom = vy
-        elif p == n_wall0:
-            v_top = vy
+    return _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
+                         n_bottom, grid, velocity, mean, inv_dtf, length)  # fmt: skip
+
+
+@njit(inline="always")
+def _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half):
+    """Grain p's velocity for the deposit: ``vel[p]`` or, with ``mean``, its mean velocity
+    since the last solve (x by the nearest periodic image), after which ``ref[p] = pos[p]``."""
+    if mean:
+        ddx = x - ref[p, 0]
+        ddx = ddx - length if ddx > half else ddx
+        ddx = ddx + length if ddx < -half else ddx
+        vx = ddx * inv_dtf
+        vy = (pos[p, 1] - ref[p, 1]) * inv_dtf
+        ref[p, 0] = x
+        ref[p, 1] = pos[p, 1]
+    else:
+        vx = vel[p, 0]
+        vy = vel[p, 1]
+    return vx, vy
+
+
+@njit(inline="always")
+def _deposit_grain(x, fy, a, free, solid, wall, ux, uy, nx, ny, inv_dx, vx, vy, velocity):
+    """One grain's deposit at (x [m], fractional row ``fy``) with area ``a`` [m²]: into
+    ``solid`` (``free``) or its wall line ``wall`` (x weights only), and with ``velocity``
+    the staggered sums ``ux``, ``uy`` ((cells, 2) views)."""
+    fx = x * inv_dx
+    j0, j1, wx = _x_stencil(fx, nx)
+    i0 = int(fy)
+    i0 = ny - 2 if i0 > ny - 2 else i0
+    i0 = 0 if i0 < 0 else i0  # NaN
+    wy = fy - i0
+    a1 = a * wy
+    a0 = a - a1
+    if free:
+        k = i0 * nx
+        solid[uint64(k + j0)] += a0 - a0 * wx
+        solid[uint64(k + j1)] += a0 * wx
+        solid[uint64(k + nx + j0)] += a1 - a1 * wx
+        solid[uint64(k + nx + j1)] += a1 * wx
+    else:
+        wall[uint64(j0)] += a - a * wx
+        wall[uint64(j1)] += a * wx
+    if velocity:
         # u_x at (i, j + 1/2): x stencil shifted by half a cell, y stencil of the nodes
         s0, s1, wxs = _x_stencil(fx - 0.5, nx)
-        _add_velocity(ux, 2 * i0 * nx, 2 * nx, s0, s1, wxs, a0, a1, vx)
+        _add_velocity(ux, i0 * nx, nx, s0, s1, wxs, a0, a1, vx)
         # u_y at (i + 1/2, j): node x stencil, y stencil shifted by half a cell (padded rows)
         fys = fy + 0.5  # = (fy − 1/2) + 1, the padded row coordinate, in [0.5, ny − 0.5]
         r0 = int(fys)
@@ -282,7 +287,49 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
         r0 = 0 if r0 < 0 else r0  # NaN
         wys = fys - r0
         b1 = a * wys
-        _add_velocity(uy, 2 * r0 * nx, 2 * nx, j0, j1, wx, a - b1, b1, vy)
+        _add_velocity(uy, r0 * nx, nx, j0, j1, wx, a - b1, b1, vy)
+
+
+@njit(inline="always")
+def _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
+                  n_bottom, grid, velocity, mean, inv_dtf, length):  # fmt: skip
+    """`deposit_range`, one loop per grain group (free, bottom wall, top wall: no group
+    branch per grain; each sum still receives the grains in index order)."""
+    nx, ny, inv_dx, inv_dy, y_bottom = grid  # the grid: nodes, 1/spacings [1/m], y_0 [m]
+    ux2 = ux.reshape((ux.shape[0] // 2, 2))  # (num, den) pairs
+    uy2 = uy.reshape((uy.shape[0] // 2, 2))
+    n_wall0 = n_free + n_bottom
+    half = 0.5 * length
+    v_bottom = 0.0
+    v_top = 0.0
+    top = ny - 1.0
+    for p in range(lo, min(hi, n_free)):
+        x = pos[p, 0]
+        a = np.pi * radius[p] * radius[p]
+        fy = (pos[p, 1] - y_bottom) * inv_dy
+        fy = 0.0 if fy < 0.0 else fy
+        fy = top if fy > top else fy
+        vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
+        _deposit_grain(x, fy, a, True, solid, wall_b, ux2, uy2, nx, ny, inv_dx, vx, vy,
+                       velocity)  # fmt: skip
+    for p in range(max(lo, n_free), min(hi, n_wall0)):
+        x = pos[p, 0]
+        a = np.pi * radius[p] * radius[p]
+        a *= 0.5
+        vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
+        if velocity and p == n_free:
+            v_bottom = vy
+        _deposit_grain(x, 0.0, a, False, solid, wall_b, ux2, uy2, nx, ny, inv_dx, vx, vy,
+                       velocity)  # fmt: skip
+    for p in range(max(lo, n_wall0), hi):
+        x = pos[p, 0]
+        a = np.pi * radius[p] * radius[p]
+        a *= 0.5
+        vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
+        if velocity and p == n_wall0:
+            v_top = vy
+        _deposit_grain(x, top, a, False, solid, wall_t, ux2, uy2, nx, ny, inv_dx, vx, vy,
+                       velocity)  # fmt: skip
     return v_bottom, v_top
 
 
