@@ -5,7 +5,7 @@ cyclic in x) and g = ∇P/(1−Φ); `fluid_grid` runs them for one solve."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from .laws import _permeability, clip, harmonic_mean, log1p_series
 from .layout import (
@@ -125,11 +125,11 @@ def staggered_divergence(div, ux, uy, v_bottom, v_top, nx, ny, dx, dy):
         uy[hi + 2 * j] += 2.0 * v_top * w - uy[top + 2 * j]
         uy[hi + 2 * j + 1] += w
     for k in range(nx * ny):
-        d = ux[2 * k + 1]
-        ux[2 * k] = ux[2 * k] / d if d > 0.0 else 0.0
+        d = ux[uint64(2 * k + 1)]
+        ux[uint64(2 * k)] = ux[uint64(2 * k)] / d if d > 0.0 else 0.0
     for k in range(nx, nx * ny):
-        d = uy[2 * k + 1]
-        uy[2 * k] = uy[2 * k] / d if d > 0.0 else 0.0
+        d = uy[uint64(2 * k + 1)]
+        uy[uint64(2 * k)] = uy[uint64(2 * k)] / d if d > 0.0 else 0.0
     idx = 1.0 / dx
     idy = 1.0 / dy
     ihy = 2.0 / dy
@@ -137,9 +137,9 @@ def staggered_divergence(div, ux, uy, v_bottom, v_top, nx, ny, dx, dy):
         o = i * nx
         for j in range(nx):
             jm = j - 1 if j > 0 else nx - 1
-            d = (ux[2 * (o + j)] - ux[2 * (o + jm)]) * idx
-            up = uy[2 * (o + nx + j)]  # u_y at i + 1/2 (padded row i + 1)
-            dn = uy[2 * (o + j)]  # u_y at i − 1/2 (padded row i)
+            d = (ux[uint64(2 * (o + j))] - ux[uint64(2 * (o + jm))]) * idx
+            up = uy[uint64(2 * (o + nx + j))]  # u_y at i + 1/2 (padded row i + 1)
+            dn = uy[uint64(2 * (o + j))]  # u_y at i − 1/2 (padded row i)
             if i == 0:
                 d += (up - v_bottom) * ihy
             elif i == ny - 1:
@@ -173,30 +173,31 @@ def update_nodes(phi, phi_prev, solid, P, div, dlog, perm, wall_b, wall_t, nx, n
     lo = PHI_MIN
     hi = PHI_MAX
     s_lo = 1.0 - PHI_MAX
-    # wall rows: free-grain and wall half-grain areas over the half control area
+    # Φ (Eq. 20) and the clipped solid fraction, node by node, with the sums of Φ − Φ_prev
+    # (wall rows: free-grain and wall half-grain areas over the half control area; the wall
+    # rows' sum takes the bottom row, then the top row, each sum in node order)
+    acc_wall = 0.0
     for j in range(nx):
         free = solid[j] * inv_half
-        solid[j] = free
-        phi[j] = 1.0 - (free + wall_b[j] * inv_half)
-        k = n - nx + j
-        free = solid[k] * inv_half
-        solid[k] = free
-        phi[k] = 1.0 - (free + wall_t[j] * inv_half)
-    for k in range(nx, n - nx):
-        free = solid[k] * inv_area
-        solid[k] = free
-        phi[k] = 1.0 - free
-    acc_wall = 0.0
+        f = clip(1.0 - (free + wall_b[j] * inv_half), lo, hi)
+        phi[j] = f
+        solid[j] = clip(free, s_lo, 1.0)
+        acc_wall += f - phi_prev[j]
     acc = 0.0
-    for k in range(n):
-        f = clip(phi[k], lo, hi)
-        phi[k] = f
-        solid[k] = clip(solid[k], s_lo, 1.0)
-        d = f - phi_prev[k]
-        if k < nx or k >= n - nx:
-            acc_wall += d
-        else:
-            acc += d
+    for k in range(nx, n - nx):
+        u = uint64(k)
+        free = solid[u] * inv_area
+        f = clip(1.0 - free, lo, hi)
+        phi[u] = f
+        solid[u] = clip(free, s_lo, 1.0)
+        acc += f - phi_prev[u]
+    for j in range(nx):
+        u = uint64(n - nx + j)
+        free = solid[u] * inv_half
+        f = clip(1.0 - (free + wall_t[j] * inv_half), lo, hi)
+        phi[u] = f
+        solid[u] = clip(free, s_lo, 1.0)
+        acc_wall += f - phi_prev[u]
     if solve:
         if forcing == FORCING_POROSITY_RATE:
             n_big = 0
@@ -215,14 +216,19 @@ def update_nodes(phi, phi_prev, solid, P, div, dlog, perm, wall_b, wall_t, nx, n
                         dlog[k] = np.log1p(u)
             inv_beta = 1.0 / beta
             for k in range(n):
+                f = phi[k]
                 P[k] -= dlog[k] * inv_beta
+                perm[k] = _permeability(f, kc, use_floor, k_floor, use_cap, k_cap)
+                phi_prev[k] = f
         else:
             for k in range(n):
-                P[k] -= dt_f * div[k] / (beta * phi[k])
+                f = phi[k]
+                P[k] -= dt_f * div[k] / (beta * f)
+                perm[k] = _permeability(f, kc, use_floor, k_floor, use_cap, k_cap)
+                phi_prev[k] = f
+    else:
         for k in range(n):
-            perm[k] = _permeability(phi[k], kc, use_floor, k_floor, use_cap, k_cap)
-    for k in range(n):
-        phi_prev[k] = phi[k]
+            phi_prev[k] = phi[k]
     return acc + 0.5 * acc_wall
 
 
@@ -239,11 +245,11 @@ def face_transmissibilities(tx, ty, perm, nx, ny, dt, dx, dy, eta):
         g = gx_in if (i > 0 and i < ny - 1) else 0.5 * gx_in
         o = i * nx
         for j in range(nx - 1):
-            tx[o + j] = g * harmonic_mean(perm[o + j], perm[o + j + 1])
+            tx[uint64(o + j)] = g * harmonic_mean(perm[uint64(o + j)], perm[uint64(o + j + 1)])
         tx[o + nx - 1] = g * harmonic_mean(perm[o + nx - 1], perm[o])
     gy = dt * dx / (dy * eta)
     for k in range(nx * (ny - 1)):
-        ty[k] = gy * harmonic_mean(perm[k], perm[k + nx])
+        ty[uint64(k)] = gy * harmonic_mean(perm[uint64(k)], perm[uint64(k + nx)])
     for k in range(nx * (ny - 1), nx * ny):
         ty[k] = 0.0
 
@@ -275,10 +281,11 @@ def adi_sweeps(P, phi, tx, ty, e, z, sc, b0, nx, ny, dx, dy, dt, beta, bc_bottom
     # row i: a_j = −t_{j−1}, c_j = −t_j, b_j = s_j + t_{j−1} + t_j; γ = −b_0,
     # modified b_0' = 2 b_0, b_{n−1}' = b_{n−1} + t_{n−1}²/b_0, u = (γ, 0, .., −t_{n−1}).
     # Elimination factor e_j = t_j / (pivot_j); back substitution x_j += e_j x_{j+1}.
+    # (indices as uint64: no negative-index wrap in the loops)
     if nx >= 3:
         for i in range(i_lo, i_hi):
-            k = i * nx
-            tl = tx[k + nx - 1]
+            k = uint64(i * nx)
+            tl = tx[k + uint64(nx - 1)]
             s = sc[i] * phi[k]
             b = s + tl + tx[k]
             b0[i] = b
@@ -288,33 +295,38 @@ def adi_sweeps(P, phi, tx, ty, e, z, sc, b0, nx, ny, dx, dy, dt, beta, bc_bottom
             e[k] = tx[k] * inv
         for j in range(1, nx - 1):
             for i in range(i_lo, i_hi):
-                k = i * nx + j
-                tl = tx[k - 1]
+                k = uint64(i * nx + j)
+                km = uint64(i * nx + j - 1)
+                tl = tx[km]
                 tj = tx[k]
                 s = sc[i] * phi[k]
-                inv = 1.0 / (s + tl + tj - tl * e[k - 1])
-                P[k] = (s * P[k] + tl * P[k - 1]) * inv
-                z[k] = tl * z[k - 1] * inv
+                inv = 1.0 / (s + tl + tj - tl * e[km])
+                P[k] = (s * P[k] + tl * P[km]) * inv
+                z[k] = tl * z[km] * inv
                 e[k] = tj * inv
         for i in range(i_lo, i_hi):
-            k = i * nx + nx - 1
-            tl = tx[k - 1]
+            k = uint64(i * nx + nx - 1)
+            km = uint64(i * nx + nx - 2)
+            tl = tx[km]
             tj = tx[k]
             s = sc[i] * phi[k]
-            inv = 1.0 / (s + tl + tj + tj * tj / b0[i] - tl * e[k - 1])
-            P[k] = (s * P[k] + tl * P[k - 1]) * inv
-            z[k] = (tl * z[k - 1] - tj) * inv
+            inv = 1.0 / (s + tl + tj + tj * tj / b0[i] - tl * e[km])
+            P[k] = (s * P[k] + tl * P[km]) * inv
+            z[k] = (tl * z[km] - tj) * inv
         for j in range(nx - 2, -1, -1):
             for i in range(i_lo, i_hi):
-                k = i * nx + j
-                P[k] += e[k] * P[k + 1]
-                z[k] += e[k] * z[k + 1]
+                k = uint64(i * nx + j)
+                kp = uint64(i * nx + j + 1)
+                P[k] += e[k] * P[kp]
+                z[k] += e[k] * z[kp]
         for i in range(i_lo, i_hi):
-            k = i * nx
-            r = tx[k + nx - 1] / b0[i]  # β/γ of Sherman–Morrison
-            fact = (P[k] + r * P[k + nx - 1]) / (1.0 + z[k] + r * z[k + nx - 1])
+            k = uint64(i * nx)
+            kl = uint64(i * nx + nx - 1)
+            r = tx[kl] / b0[i]  # β/γ of Sherman–Morrison
+            fact = (P[k] + r * P[kl]) / (1.0 + z[k] + r * z[kl])
             for j in range(nx):
-                P[k + j] -= fact * z[k + j]
+                kj = uint64(i * nx + j)
+                P[kj] -= fact * z[kj]
     # ---- y-sweep (all columns at once; the inner loops run along the rows) ----
     s0 = sc[0]
     if bc_bottom == BC_DRAINED:
@@ -331,11 +343,13 @@ def adi_sweeps(P, phi, tx, ty, e, z, sc, b0, nx, ny, dx, dy, dt, beta, bc_bottom
     for i in range(1, ny - 1):
         si = sc[i]
         o = i * nx
-        for k in range(o, o + nx):
-            td = ty[k - nx]
+        for kk in range(o, o + nx):
+            k = uint64(kk)
+            kd = uint64(kk - nx)
+            td = ty[kd]
             s = si * phi[k]
-            inv = 1.0 / (s + td + ty[k] - td * e[k - nx])
-            P[k] = (s * P[k] + td * P[k - nx]) * inv
+            inv = 1.0 / (s + td + ty[k] - td * e[kd])
+            P[k] = (s * P[k] + td * P[kd]) * inv
             e[k] = ty[k] * inv
     o = n - nx
     if bc_top == BC_DRAINED:
@@ -344,13 +358,16 @@ def adi_sweeps(P, phi, tx, ty, e, z, sc, b0, nx, ny, dx, dy, dt, beta, bc_bottom
     else:
         g = dt * cond_top * dx if bc_top == BC_PARTIAL else 0.0
         st = sc[ny - 1]
-        for k in range(o, n):
-            td = ty[k - nx]
+        for kk in range(o, n):
+            k = uint64(kk)
+            kd = uint64(kk - nx)
+            td = ty[kd]
             s = st * phi[k]
-            inv = 1.0 / (s + td + g - td * e[k - nx])
-            P[k] = (s * P[k] + g * p_top + td * P[k - nx]) * inv
-    for k in range(n - nx - 1, -1, -1):
-        P[k] += e[k] * P[k + nx]
+            inv = 1.0 / (s + td + g - td * e[kd])
+            P[k] = (s * P[k] + g * p_top + td * P[kd]) * inv
+    for kk in range(n - nx - 1, -1, -1):
+        k = uint64(kk)
+        P[k] += e[k] * P[uint64(kk + nx)]
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -360,18 +377,23 @@ def gradient_field(gx, gy, P, solid_free, nx, ny, inv_dx, inv_dy):
     hy = 0.5 * inv_dy
     for i in range(ny):
         o = i * nx
+        # (indices as uint64: no negative-index wrap)
         if i == 0:
             for k in range(o, o + nx):
-                gy[k] = (P[k + nx] - P[k]) * inv_dy / solid_free[k]
+                u = uint64(k)
+                gy[u] = (P[uint64(k + nx)] - P[u]) * inv_dy / solid_free[u]
         elif i == ny - 1:
             for k in range(o, o + nx):
-                gy[k] = (P[k] - P[k - nx]) * inv_dy / solid_free[k]
+                u = uint64(k)
+                gy[u] = (P[u] - P[uint64(k - nx)]) * inv_dy / solid_free[u]
         else:
             for k in range(o, o + nx):
-                gy[k] = (P[k + nx] - P[k - nx]) * hy / solid_free[k]
+                u = uint64(k)
+                gy[u] = (P[uint64(k + nx)] - P[uint64(k - nx)]) * hy / solid_free[u]
         gx[o] = (P[o + 1] - P[o + nx - 1]) * hx / solid_free[o]
         for k in range(o + 1, o + nx - 1):
-            gx[k] = (P[k + 1] - P[k - 1]) * hx / solid_free[k]
+            u = uint64(k)
+            gx[u] = (P[uint64(k + 1)] - P[uint64(k - 1)]) * hx / solid_free[u]
         k = o + nx - 1
         gx[k] = (P[o] - P[k - 1]) * hx / solid_free[k]
 
@@ -395,14 +417,16 @@ def face_gradient_field(gx, gy, P, ux, uy, nx, ny, dx, dy, thickness):
         h = thickness * row_height(i, ny, dy)
         for j in range(nx):
             jp = j + 1 if j < nx - 1 else 0
-            w = ux[2 * (o + j) + 1]
-            gx[o + j] = h * (P[o + jp] - P[o + j]) / w if w > 0.0 else 0.0
+            u = uint64(o + j)
+            w = ux[uint64(2 * (o + j) + 1)]
+            gx[u] = h * (P[uint64(o + jp)] - P[u]) / w if w > 0.0 else 0.0
     hx = thickness * dx
     for i in range(ny - 1):
         o = i * nx
         for j in range(nx):
-            w = uy[2 * (o + nx + j) + 1]  # padded row i + 1
-            gy[o + j] = hx * (P[o + nx + j] - P[o + j]) / w if w > 0.0 else 0.0
+            u = uint64(o + j)
+            w = uy[uint64(2 * (o + nx + j) + 1)]  # padded row i + 1
+            gy[u] = hx * (P[uint64(o + nx + j)] - P[u]) / w if w > 0.0 else 0.0
     o = (ny - 1) * nx
     for j in range(nx):
         gy[o + j] = 0.0

@@ -443,9 +443,11 @@ def _gather_adjoint(lo, hi, force_out, gx, gy, pos, radius, nx, ny, inv_dx, inv_
         # x faces (i, j + 1/2): the shifted x stencil on the node rows i0, i0 + 1
         s0, s1, ws = _x_stencil(fx - 0.5, nx)
         o = i0 * nx
-        c = gx[o + s0] + ws * (gx[o + s1] - gx[o + s0])
+        g0 = gx[uint64(o + s0)]
+        c = g0 + ws * (gx[uint64(o + s1)] - g0)
         o += nx
-        d = gx[o + s0] + ws * (gx[o + s1] - gx[o + s0])
+        g0 = gx[uint64(o + s0)]
+        d = g0 + ws * (gx[uint64(o + s1)] - g0)
         force_out[p, 0] = -a * (c + wy * (d - c))
         # y faces (i + 1/2, j): padded rows r0, r0 + 1 (r = i + 1); face r is gy row r − 1;
         # padded rows 0 and ny lie beyond the wall lines, folded onto rows 1 and ny − 1
@@ -458,17 +460,17 @@ def _gather_adjoint(lo, hi, force_out, gx, gy, pos, radius, nx, ny, inv_dx, inv_
         w1 = wys
         fa = r0 if r0 > 0 else 1
         fb = r0 + 1 if r0 + 1 < ny else ny - 1
+        o = (fa - 1) * nx
+        g0 = gy[uint64(o + j0)]
+        c = g0 + wx * (gy[uint64(o + j1)] - g0)
         if fa == fb:  # one face row: the part beyond the wall line is its mirror image
             w0 = -w0 if r0 == 0 else w0
             w1 = -w1 if r0 + 1 == ny else w1
-            o = (fa - 1) * nx
-            c = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
             force_out[p, 1] = -a * (w0 + w1) * c
             continue
-        o = (fa - 1) * nx
-        c = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
         o += nx
-        d = gy[o + j0] + wx * (gy[o + j1] - gy[o + j0])
+        g0 = gy[uint64(o + j0)]
+        d = g0 + wx * (gy[uint64(o + j1)] - g0)
         force_out[p, 1] = -a * (w0 * c + w1 * d)
 
 
