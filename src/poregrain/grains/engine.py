@@ -114,7 +114,7 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
     The loop is written out here rather than behind a per-pair helper returning a flag:
     Numba generated ~3× slower code for that form (measured: 76 vs 26 ns per grain). The
     audit is a literal flag, not a test of ``energy``'s size inside the loop: the audit's
-    stores in the loop body, even never taken, cost the pair loop ~45 % and the integration
+    stores in the loop body, even never taken, cost the pair loop ~5–10 % and the integration
     loop ~10× (measured on the bench layer), so each caller branches once and inlines a
     loop with the audit compiled out."""
     mode = ip[I_DAMPING]
