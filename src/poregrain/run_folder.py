@@ -244,7 +244,7 @@ def _read_holder(fd: int) -> dict[str, Any]:
 
 
 def describe_holder(holder: dict[str, Any]) -> str:
-    """``PID 123 on host (started 2026-01-01T10:00:00Z)`` from a lock file's record."""
+    """``PID <pid> on <host> (started <UTC ISO time>)`` from a lock file's record."""
     if not holder:
         return "another process (its lock file names no holder)"
     return (
