@@ -49,19 +49,38 @@ def test_drained_layer_at_rest_stays_at_zero_pressure(layer36):
     assert abs(d["pressure_max"]) < 1e-3 * 2.4e6 and abs(d["pressure_min"]) < 1e-3 * 2.4e6
 
 
-def test_prescribed_mode_gives_no_force_back(layer36):
+def _prescribed(layer36, grain_force: str, steps: int = 2000):
     state, box, _ = layer36
     model = pg.Model(
         state.copy(),
         box,
         pg.HertzMindlin(),
         pg.ShearWalls(2.4e6, 0.76),
-        fluid=pg.PoreFluid(mode="prescribed"),
+        fluid=pg.PoreFluid(mode="prescribed", grain_force=grain_force),
     )
-    model.advance(2000, model.stable_dt())
-    assert np.all(model.ext == 0.0) and model.wall[8] == 0.0
+    model.advance(steps, model.stable_dt())
+    return model
+
+
+@pytest.mark.parametrize("grain_force", ["central", "adjoint"])
+def test_prescribed_mode_gives_no_force_back(layer36, grain_force):
+    """One-way coupling: no fluid force on grains nor walls (y, and the adjoint's x)."""
+    model = _prescribed(layer36, grain_force)
+    assert np.all(model.ext == 0.0) and model.wall[gp.W_FLUID_TOP] == 0.0
+    assert model.wall[gp.W_FLUID_X_TOP] == 0.0 and model.wall[gp.W_FLUID_X_BOTTOM] == 0.0
     d = model.diagnostics()
     assert max(abs(d["pressure_max"]), abs(d["pressure_min"])) > 0.0  # the fluid responds
+
+
+def test_prescribed_mode_does_not_depend_on_the_grain_force(layer36):
+    """The one-way replays (docs/physics.md) are the same for both forces: with nothing acting
+    back, the grain force only changes the unused force fields, so the grains and the
+    pressure field must agree bit for bit."""
+    central = _prescribed(layer36, "central")
+    adjoint = _prescribed(layer36, "adjoint")
+    assert np.array_equal(central.state.position, adjoint.state.position)
+    assert np.array_equal(central.fluid.field.pressure, adjoint.fluid.field.pressure)
+    assert np.abs(central.fluid.field.pressure).max() > 0.0
 
 
 @pytest.mark.parametrize("walls", ["drained", "undrained"])
