@@ -25,6 +25,49 @@ def test_loading_pairs_spread() -> None:
     assert abs(np.corrcoef(eff, total)[0, 1]) < 0.2
 
 
+def _synthetic_series(alpha_walls: float, alpha_forces: float, n: int = 6):
+    """Dry and wet points of a linear skeleton: gauge strain with α = 1, wall-to-wall strain
+    with ``alpha_walls``, the force balance predicting ``alpha_forces``."""
+    import numpy as np
+
+    compliance = 5e-10  # [1/Pa]
+    totals, pressures = effective_stress.loading_pairs(n, 0.25 * 2.4e6)
+    dry = [
+        {"step": s, "pressure": 0.0, "strain_gauge": compliance * s,
+         "strain_walls": compliance * s, "steps": 1}
+        for s in np.arange(1, n + 1) / n * 0.25 * 2.4e6
+    ]  # fmt: skip
+    wet = [
+        {"step": s, "pressure": p, "strain_gauge": compliance * (s - p),
+         "strain_walls": compliance * (s - alpha_walls * p), "steps": 1,
+         "alpha_forces": alpha_forces}
+        for s, p in zip(totals, pressures)
+    ]  # fmt: skip
+    return dry, wet
+
+
+@pytest.mark.parametrize(
+    ("alpha_walls", "alpha_forces", "measure", "passes"),
+    [
+        (0.943, 0.945, "walls", True),  # the wall deficit the forces predict: passes
+        (0.943, 1.0, "walls", False),  # a deficit the forces do not explain: fails
+        (0.90, 0.93, "walls", False),  # 3 % off the force balance: outside its 2 %
+        (0.943, 0.945, "gauge", True),  # the gauge strain has α = 1
+    ],
+)
+def test_effective_stress_verdict_against_the_force_balance(
+    alpha_walls, alpha_forces, measure, passes
+) -> None:
+    """The wall-to-wall α is judged against the force balance's α_F, the gauge's against 1."""
+    dry, wet = _synthetic_series(alpha_walls, alpha_forces)
+    setup = effective_stress.EffectiveStressSetup(measure=measure)
+    res = effective_stress.evaluate(dry, wet, setup)
+    assert res["fits"]["strain_walls"]["alpha"] == pytest.approx(alpha_walls, abs=1e-9)
+    assert res["fits"]["strain_gauge"]["alpha"] == pytest.approx(1.0, abs=1e-9)
+    assert res["checks"]["alpha"] is passes
+    assert res["passed"] is passes
+
+
 @pytest.mark.slow  # twelve experiments on 12x36 grains (about 30 s)
 def test_effective_stress_quick() -> None:
     """About 30 s on one core: six dry and six wet experiments on 12 × 36 grains."""

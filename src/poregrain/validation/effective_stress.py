@@ -21,6 +21,19 @@ for H = 25 d; → 1 as H grows). The default gauge is the distance between two b
 grains ``gauge_offset`` diameters inside each wall (beyond the force zone), i.e. the strain
 of the sample itself — what a strain gauge glued on a Nur–Byerlee sample measures. Both
 are recorded.
+
+The verdict is taken on the paper's measure, the wall-to-wall strain (``measure =
+"walls"``, the default), against what the fluid's forces predict for it rather than
+against 1 (`force_balance`): the contacts across height y carry σ(y) = Δσ_n − F_top/A −
+Σ_{y_i > y} F_i/A, so a uniform linear skeleton shortens as if loaded by Δσ_n − α_F P with
+
+    α_F = [F_top H + Σ_i F_i (y_i − y_bottom)] / (P A H),
+
+F_top the fluid's force on the top wall, F_i on grain i (both along +y), A = L_x h, H the
+wall-to-wall height. α_F = 1 when the fluid pushes the walls themselves (undrained walls);
+with drained walls the push lands on grains about 1.5 d inside each wall and α_F ≈ 1 −
+2·1.5 d/H. The wall-to-wall α must match α_F within ``balance_tolerance`` (2 %); the gauge
+α is reported beside it (``measure = "gauge"`` judges it against 1 instead).
 """
 
 from __future__ import annotations
@@ -31,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from ..fluid import Drained, PoreFluid
+from ..grains import parameters as gp
 from ..grains.hertz_mindlin import HertzMindlin
 from ..grains.preparation import prepare_layer
 from ..model import Model
@@ -51,8 +65,9 @@ class EffectiveStressSetup:
         n_points: experiments per series (dry and wet) [-].
         seed: packing seed.
         contact: grain material; the test runs with its friction (compaction is frictionless).
-        measure: ``"gauge"`` (interior bands, default) or ``"walls"`` (wall-to-wall) strain
-            used for the pass/fail; both are always recorded.
+        measure: ``"walls"`` (wall-to-wall strain, the paper's measure, default: α judged
+            against the force balance α_F) or ``"gauge"`` (interior bands: α judged against
+            1) for the pass/fail; both are always recorded.
         gauge_offset, gauge_width: gauge bands start ``gauge_offset`` d inside each wall
             line and are ``gauge_width`` d wide [diameters].
         tolerance: settled when the gauge and wall distances change by less than this
@@ -61,8 +76,10 @@ class EffectiveStressSetup:
         chunk, max_steps: steps per settling check and the cap [-].
         safety: time step as a fraction of the fastest contact period [-].
         slope_tolerance, alpha_tolerance: pass bounds on |slope_wet/slope_dry − 1| and
-            |α − 1| [-]; ``r2_effective_min``, ``r2_total_max``: R² bounds of the wet
-            series against Δσ_n − P (linear) and against Δσ_n (poorly correlated).
+            |α − 1| [-] (gauge); ``balance_tolerance``: bound on |α − α_F| (walls) [-];
+            ``r2_effective_min``, ``r2_total_max``: R² bounds of the wet series against
+            Δσ_n − α_ref P (linear; α_ref = α_F for the walls, 1 for the gauge) and against
+            Δσ_n (poorly correlated).
         cache: packing cache directory (default ``POREGRAIN_CACHE`` or ~/.cache/poregrain).
     """
 
@@ -74,7 +91,7 @@ class EffectiveStressSetup:
     n_points: int = 8
     seed: int = 3
     contact: HertzMindlin = field(default_factory=HertzMindlin)
-    measure: str = "gauge"
+    measure: str = "walls"
     gauge_offset: float = 5.0
     gauge_width: float = 3.0
     tolerance: float = 1e-7
@@ -83,6 +100,7 @@ class EffectiveStressSetup:
     safety: float = 0.1
     slope_tolerance: float = 0.05
     alpha_tolerance: float = 0.05
+    balance_tolerance: float = 0.02
     r2_effective_min: float = 0.95
     r2_total_max: float = 0.5
     cache: str | None = None
@@ -92,6 +110,36 @@ class EffectiveStressSetup:
             raise ValueError(f"measure = {self.measure!r}: must be 'gauge' or 'walls'")
         if self.n_points < 3:
             raise ValueError(f"n_points = {self.n_points}: must be >= 3")
+
+
+def force_balance(model: Model, pressure: float) -> dict[str, float]:
+    """The effective-stress coefficient α_F that the fluid's forces predict for the
+    wall-to-wall strain (module docstring), with the fluid's force on each wall and on the
+    free grains near each wall over P·A, and the grains' force centroids' distances from the
+    wall lines [m]. ``pressure``: the held pore pressure P [Pa], > 0."""
+    if not pressure > 0.0:
+        raise ValueError(f"pressure = {pressure!r}: must be > 0 [Pa]")
+    nf = model.state.n_free
+    f = model.ext[:nf, 1]
+    y = model.state.position[:nf, 1]
+    yb, yt = float(model.wall[gp.W_Y_BOTTOM]), float(model.wall[gp.W_Y_TOP])
+    height = yt - yb
+    pa = pressure * model.box.area
+    f_top = float(model.wall[gp.W_FLUID_TOP])
+    f_bottom = float(model.wall[gp.W_FLUID_BOTTOM])
+    up, down = f > 0.0, f < 0.0
+    centroid_b = float((f[down] * (y[down] - yb)).sum() / f[down].sum()) if down.any() else 0.0
+    centroid_t = float((f[up] * (yt - y[up])).sum() / f[up].sum()) if up.any() else 0.0
+    return {
+        "alpha_forces": (f_top * height + float((f * (y - yb)).sum())) / (pa * height),
+        "wall_top": f_top / pa,
+        "wall_bottom": -f_bottom / pa,
+        "grains_top": float(f[up].sum()) / pa,
+        "grains_bottom": float(-f[down].sum()) / pa,
+        "centroid_bottom": centroid_b,
+        "centroid_top": centroid_t,
+        "height": height,
+    }
 
 
 def loading_pairs(n: int, max_step: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -187,8 +235,9 @@ class EffectiveStressTest:
         """One experiment: load step Δσ_n [Pa] and held pore pressure P [Pa] (wet) or dry.
 
         Returns Δσ_n, P, the gauge and wall-to-wall strains Δε [-] (compression > 0), the
-        steps to settle (negative: not settled within ``max_steps``) and the fluid force
-        on the free grains [N] against P·L_x·h.
+        steps to settle (negative: not settled within ``max_steps``), the fluid force
+        on the free grains [N] against P·L_x·h and (wet) the force balance's α_F
+        (`force_balance`).
         """
         s = self.setup
         ref, box, dt, gauges = self.reference()
@@ -211,6 +260,8 @@ class EffectiveStressTest:
             out["fluid_force_up"] = float(ext[ext > 0].sum())
             out["fluid_force_down"] = float(-ext[ext < 0].sum())
             out["expected_force"] = pressure * model.box.area
+            if pressure > 0.0:  # α_F is a ratio to P
+                out.update(force_balance(model, pressure))
         return out
 
     @staticmethod
@@ -248,14 +299,15 @@ class EffectiveStressTest:
         return result
 
 
-def _series_fits(dry: list[dict], wet: list[dict], key: str) -> dict[str, Any]:
+def _series_fits(dry: list[dict], wet: list[dict], key: str, alpha_ref: float = 1.0
+                 ) -> dict[str, Any]:  # fmt: skip
     ds_d = np.array([p["step"] for p in dry])
     e_d = np.array([p[key] for p in dry])
     ds_w = np.array([p["step"] for p in wet])
     P_w = np.array([p["pressure"] for p in wet])
     e_w = np.array([p[key] for p in wet])
     fd = linear_fit(ds_d, e_d)
-    fe = linear_fit(ds_w - P_w, e_w)
+    fe = linear_fit(ds_w - alpha_ref * P_w, e_w)
     ft = linear_fit(ds_w, e_w)
     A = np.stack([np.ones_like(ds_w), ds_w, -P_w], axis=1)
     coef, *_ = np.linalg.lstsq(A, e_w, rcond=None)
@@ -264,6 +316,7 @@ def _series_fits(dry: list[dict], wet: list[dict], key: str) -> dict[str, Any]:
         "wet_vs_effective": fe,
         "wet_vs_step": ft,
         "alpha": float(coef[2] / coef[1]),
+        "alpha_ref": alpha_ref,
         "slope_ratio": fe["slope"] / fd["slope"],
     }
 
@@ -272,18 +325,29 @@ def evaluate(dry: list[dict], wet: list[dict], setup: EffectiveStressSetup) -> d
     """Fits of Fig. 3 and the verdict.
 
     * dry slope: Δε = a + b Δσ_n over the dry series [1/Pa];
-    * wet slope and R²_eff: Δε against Δσ_n − P (α = 1, Fig. 3b);
+    * wet slope and R²_eff: Δε against Δσ_n − α_ref P (Fig. 3b; α_ref = 1 for the gauge,
+      the mean force-balance α_F of the wet experiments for the walls);
     * R²_step: wet Δε against Δσ_n alone (Fig. 3a);
     * α: least squares of Δε = a + b Δσ_n − c P over the wet series, α = c/b.
 
     Pass (on ``setup.measure``): |b_wet/b_dry − 1| <= slope_tolerance,
-    |α − 1| <= alpha_tolerance, R²_eff >= r2_effective_min, R²_step <= r2_total_max.
+    |α − 1| <= alpha_tolerance (gauge) or |α − α_F| <= balance_tolerance (walls),
+    R²_eff >= r2_effective_min, R²_step <= r2_total_max.
     """
-    fits = {key: _series_fits(dry, wet, key) for key in ("strain_gauge", "strain_walls")}
-    f = fits["strain_gauge" if setup.measure == "gauge" else "strain_walls"]
+    balance = [p["alpha_forces"] for p in wet if "alpha_forces" in p]
+    alpha_f = float(np.mean(balance)) if balance else 1.0
+    refs = {"strain_gauge": 1.0, "strain_walls": alpha_f}
+    fits = {key: _series_fits(dry, wet, key, ref) for key, ref in refs.items()}
+    walls = setup.measure == "walls"
+    f = fits["strain_walls" if walls else "strain_gauge"]
+    alpha_ok = (
+        abs(f["alpha"] - alpha_f) <= setup.balance_tolerance
+        if walls
+        else abs(f["alpha"] - 1.0) <= setup.alpha_tolerance
+    )
     checks = {
         "slope_ratio": abs(f["slope_ratio"] - 1.0) <= setup.slope_tolerance,
-        "alpha": abs(f["alpha"] - 1.0) <= setup.alpha_tolerance,
+        "alpha": alpha_ok,
         "r2_effective": f["wet_vs_effective"]["r2"] >= setup.r2_effective_min,
         "r2_step": f["wet_vs_step"]["r2"] <= setup.r2_total_max,
         "settled": all(p["steps"] > 0 for p in dry + wet),
@@ -296,15 +360,19 @@ def evaluate(dry: list[dict], wet: list[dict], setup: EffectiveStressSetup) -> d
         "fits": fits,
         "measure": setup.measure,
         "theory": "Δε = f_dry(Δσ_n − αP), α = 1 (Nur & Byerlee 1971, incompressible grains)",
+        "alpha_forces": alpha_f,
         "error": {
             "slope_ratio_minus_1": f["slope_ratio"] - 1.0,
             "alpha_minus_1": f["alpha"] - 1.0,
+            "alpha_minus_forces": f["alpha"] - alpha_f,
+            "alpha_gauge_minus_1": fits["strain_gauge"]["alpha"] - 1.0,
             "r2_effective": f["wet_vs_effective"]["r2"],
             "r2_step": f["wet_vs_step"]["r2"],
         },
         "tolerance": {
             "slope_ratio": setup.slope_tolerance,
             "alpha": setup.alpha_tolerance,
+            "alpha_balance": setup.balance_tolerance,
             "r2_effective_min": setup.r2_effective_min,
             "r2_step_max": setup.r2_total_max,
         },

@@ -30,6 +30,7 @@ from ..grains import parameters as gp
 from ..grains.hertz_mindlin import HertzMindlin
 from ..model import Model
 from ..walls.shear_walls import ShearWalls
+from .effective_stress import force_balance
 
 #: k_c [m²] of the "locally undrained" layer: no Darcy flow within a run (at Φ = 0.2 the
 #: diffusivity k/(βηΦ) is 5e-12 m²/s, D Δt/dx² ≈ 1e-25 per step on a 2 mm grid)
@@ -412,17 +413,6 @@ def held_pressure_alpha(layer, normal_stress: float, modulus: float, grain_force
     model.fluid.set_uniform_pressure(model, pressure, hold=True)
     h1 = _settled_mean(model, dt, steps, chunk, _height)
     strain = -(h1 - h0) / h0
-    nf = model.state.n_free
-    f = model.ext[:nf, 1]
-    y = model.state.position[:nf, 1]
-    yb, yt = float(model.wall[gp.W_Y_BOTTOM]), float(model.wall[gp.W_Y_TOP])
-    height = yt - yb
-    pa = pressure * model.box.area
-    f_top = float(model.wall[gp.W_FLUID_TOP])
-    f_bottom = float(model.wall[gp.W_FLUID_BOTTOM])
-    up, down = f > 0.0, f < 0.0
-    centroid_b = float((f[down] * (y[down] - yb)).sum() / f[down].sum()) if down.any() else 0.0
-    centroid_t = float((f[up] * (yt - y[up])).sum() / f[up].sum()) if up.any() else 0.0
     return {
         "grain_force": grain_force,
         "walls": walls,
@@ -431,12 +421,5 @@ def held_pressure_alpha(layer, normal_stress: float, modulus: float, grain_force
         "modulus_dry": modulus,
         "strain": strain,
         "alpha": (d_sigma - modulus * strain) / pressure,
-        "alpha_forces": (f_top * height + float((f * (y - yb)).sum())) / (pa * height),
-        "wall_top": f_top / pa,
-        "wall_bottom": -f_bottom / pa,
-        "grains_top": float(f[up].sum()) / pa,
-        "grains_bottom": float(-f[down].sum()) / pa,
-        "centroid_bottom": centroid_b,
-        "centroid_top": centroid_t,
-        "height": height,
+        **force_balance(model, pressure),
     }

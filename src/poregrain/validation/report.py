@@ -48,8 +48,15 @@ def verdict(result: dict) -> str:
     e = result["error"]
     name = result["name"]
     if name == "effective-stress":
+        measure = result.get("measure", "gauge")
+        head = (
+            f"alpha (walls) - alpha_F = {e['alpha_minus_forces']:+.3f} (alpha_F "
+            f"{result['alpha_forces']:.3f}), alpha (gauge) - 1 = {e['alpha_gauge_minus_1']:+.3f}"
+            if measure == "walls" and "alpha_minus_forces" in e
+            else f"alpha-1 = {e['alpha_minus_1']:+.3f}"
+        )
         nums = (
-            f"alpha-1 = {e['alpha_minus_1']:+.3f}, slope_wet/slope_dry-1 = "
+            f"{head}, slope_wet/slope_dry-1 = "
             f"{e['slope_ratio_minus_1']:+.3f}, R2(ds-P) = {e['r2_effective']:.3f}, "
             f"R2(ds) = {e['r2_step']:.3f}"
         )
@@ -165,13 +172,15 @@ def markdown(results: dict[str, Any], figures: str = "figures/validation") -> st
         lines.append(f"![{name}]({figures}/{r.get('figure_file', name + '.png')})")
         lines.append("")
         if name == "effective-stress":
-            lines += ["| strain measure | α | slope wet/dry | R²(Δσ_n − P) | R²(Δσ_n) |",
-                      "|---|---|---|---|---|"]  # fmt: skip
+            lines += ["| strain measure | α | expected α | slope wet/dry | R²(Δσ_n − α P) | "
+                      "R²(Δσ_n) |",
+                      "|---|---|---|---|---|---|"]  # fmt: skip
             for key in ("strain_gauge", "strain_walls"):
                 f = r["fits"][key]
                 lines.append(
-                    f"| {key} | {f['alpha']:.4f} | {f['slope_ratio']:.4f} | "
-                    f"{f['wet_vs_effective']['r2']:.4f} | {f['wet_vs_step']['r2']:.4f} |"
+                    f"| {key} | {f['alpha']:.4f} | {f.get('alpha_ref', 1.0):.4f} | "
+                    f"{f['slope_ratio']:.4f} | {f['wet_vs_effective']['r2']:.4f} | "
+                    f"{f['wet_vs_step']['r2']:.4f} |"
                 )
             st = r["setup"]
             lines += [
@@ -179,9 +188,13 @@ def markdown(results: dict[str, Any], figures: str = "figures/validation") -> st
                 f"Layer {st['columns']} × {st['rows']} grains, σ_n0 = {st['normal_stress']:g} Pa, "
                 f"H = {st['layer_height'] * 1e3:.2f} mm, gauge length "
                 f"{st['gauge_length'] * 1e3:.2f} mm; pass/fail on `{r['measure']}`. "
-                "Wall-to-wall strain includes the two boundary zones where the pressure drop "
-                "(and the outward force on the grains) is spread over the first grid rows, "
-                "so its α is below 1 by about 2·1.5 d/H.",
+                "The wall-to-wall strain (the paper's measure) is judged against the α that "
+                "the fluid's forces predict for it, α_F = [F_top H + Σ F_i (y_i − y_b)]/(P A H) "
+                "(`poregrain.validation.effective_stress.force_balance`): with drained walls "
+                "the pressure drop, and the outward force on the grains, is spread over the "
+                "first grid rows, about 1.5 d inside each wall, and the grains between it and "
+                "the wall carry the full σ_n, so α_F ≈ 1 − 2·1.5 d/H. The gauge strain (bands "
+                "inside the layer) is judged against 1.",
                 "",
                 "| Δσ_n [MPa] | P [MPa] | Δε gauge | Δε walls |",
                 "|---|---|---|---|",
