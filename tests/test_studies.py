@@ -5,6 +5,7 @@ helper they imported moved)."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
 from pathlib import Path
 
@@ -30,9 +31,9 @@ realisations = 2
 """
 
 
-def _script(name: str):
+def _script(name: str, file: str = "table.py"):
     spec = importlib.util.spec_from_file_location(
-        f"study_{name}", ROOT / "studies" / name / "table.py"
+        f"study_{name}_{Path(file).stem}", ROOT / "studies" / name / file
     )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -81,3 +82,37 @@ def test_energy_table_reads_a_sweep(sweep: Path) -> None:
         assert n == 2 and math.isfinite(mean)
     assert abs(data["cells"]["adjoint"]["coupling"][0]) < 0.05
     assert "grain_force = adjoint" in table.markdown(data)
+
+
+def _published(root: Path, preset: str, slopes: list[float], gains: list[float]) -> Path:
+    """A published campaign part with one analysis per realisation."""
+    folder = root / "analyses"
+    folder.mkdir(parents=True, exist_ok=True)
+    for i, (slope, gain) in enumerate(zip(slopes, gains), start=1):
+        analysis = {"extremum_slope": {"ratio_eq36": slope},
+                    "transfer_function": {"low_band": {"gain_ratio_median": gain}}}  # fmt: skip
+        (folder / f"{preset}_r{i}.json").write_text(json.dumps({"analysis": analysis}))
+    return root
+
+
+@pytest.mark.parametrize(
+    ("oneway", "twoway", "gain", "verdict"),
+    [
+        ([0.9, 1.0, 1.1], [0.2, 0.15, 0.25], 1.0, "the feedback"),
+        ([0.2, 0.3, 0.25], [0.2, 0.15, 0.25], 1.0, "something else"),
+        ([0.9, 1.0, 1.1], [0.6, 0.7, 0.8], 1.0, "undecided"),  # two-way not below 0.5
+        ([0.5, 0.2, 1.1], [0.2, 0.15, 0.25], 1.0, "undecided"),  # within 2 s.e.
+        ([0.9, 1.0, 1.1], [0.2, 0.15, 0.25], 0.5, "the feedback (one-way gain 0.50"),
+    ],
+)
+def test_oneway_reading_follows_the_rule(tmp_path, oneway, twoway, gain, verdict) -> None:
+    """studies/coupling/oneway.py applies docs/physics.md's reading to published parts."""
+    study = _script("coupling", "oneway.py")
+    one = _published(tmp_path / "one", "D11", oneway, [gain] * 3)
+    two = _published(tmp_path / "two", "D11", twoway, [0.2] * 3)
+    (row,) = study.table(study.collect([one]), study.collect([two]))
+    assert row["preset"] == "D11" and row["paired"] == ["r1", "r2", "r3"]
+    assert row["reading"].startswith(verdict)
+    d = np.subtract(oneway, twoway)
+    assert row["slope_difference"][0] == pytest.approx(d.mean())
+    assert row["slope_difference"][1] == pytest.approx(d.std(ddof=1) / math.sqrt(3))
