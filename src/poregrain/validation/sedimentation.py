@@ -33,6 +33,29 @@ the rest are averaged in space, the samples in time. Samples start after ``start
 approaches its terminal velocity (5τ: within 1 %). The viscosity defaults to 1e-2 Pa s (ten
 times water), which makes τ ≤ 6 ms and lets the suspension reach its terminal speed within
 a fraction of a grain diameter of fall; Eq. 25 scaled by u_sed does not depend on η.
+
+Where the paper is ambiguous, and the two readings run (:func:`run_readings`):
+
+* ρ: the paper prints ∇P = ρ_s g (1 − Φ) and u_sed = r² ρ_s g/(20η), where the
+  fluidization test beside it uses ρ_s − ρ_f. Reading ``"model"`` (ours, the default):
+  gravity with buoyancy, ρ_eff = ρ_s − ρ_f, in the model and the theory. Reading
+  ``"printed"``: ρ_eff = ρ_s in both, i.e. the model without buoyancy
+  (``buoyancy=False``, a weightless fluid), the only model for which the printed ∇P is
+  the force balance. The literal mixture — a buoyant model against the printed u_sed —
+  needs no run: it is our reading times (ρ_s − ρ_f)/ρ_s = 0.621 for quartz in water, a
+  bias of −37.9 % at every solid fraction.
+* η: the test prints no viscosity; the paper's runs use water, 1e-3 Pa s. Eq. 25 in
+  units of u_sed does not depend on η, but the fall before the terminal speed does:
+  about u_term · 5τ ∝ 1/η², 0.4 d at 1e-2 Pa s and 40–150 d at 1e-3 Pa s (solid
+  fractions 0.4–0.3), more than the 60 d box holds. Both readings therefore run at
+  η = 1e-2 Pa s.
+
+The plan of the two-reading run, fixed before it ran: :func:`full_setup` (24 columns ×
+60 d, solid fractions 0.3, 0.35, …, 0.6, first sample after 5τ, averaging window 0.15 s
+with 60 samples), packings (lattice seeds) 1, 2 and 3, both readings; the verdict of each
+reading is the mean bias u_s/u_s(Eq. 25) − 1 ± its standard error over the packings,
+per solid fraction. Where the whole set would take more than about 15 minutes of one
+core, only the first solid fraction (0.3) is run, and the cost is reported.
 """
 
 from __future__ import annotations
