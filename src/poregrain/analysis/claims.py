@@ -520,19 +520,67 @@ def _group(analyses: Mapping[str, Any]) -> dict[str, list[Mapping[str, Any]]]:
     return out
 
 
-def evaluate_claims(analyses: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """Each claim of :data:`CLAIMS` against the runs' analyses (``analysis.json`` data).
+def evaluate_claims(
+    analyses: Mapping[str, Any], series: Mapping[str, Mapping[str, Any]] | None = None
+) -> list[dict[str, Any]]:
+    """Each claim of :data:`CLAIMS` and :data:`PAPER_CLAIMS` against the runs' analyses.
 
     Args:
-        analyses: ``{run: analysis}``; realisations of one preset are keyed
-            ``"<preset>/r<i>"`` (or given as a list under the preset).
+        analyses: ``{run: analysis}`` (``analysis.json`` data); realisations of one preset
+            are keyed ``"<preset>/r<i>"`` (or given as a list under the preset).
+        series: ``{run: published block-mean series}`` (``series/<run>.npz``, P̄ in MPa),
+            read by the P̄ peak claims where an analysis lacks ``pressure_peaks``.
 
     Returns:
         ``[{"key", "claim", "runs", "paper", "ours", "holds", "missing", "realisations"}]``
-        where ``holds`` is ``"yes"``, ``"no"``, or ``"not evaluated"`` (none of its runs
-        analysed); with some runs missing it is judged on the others and ``missing`` lists
-        the rest; ``realisations`` maps each run to its count.
+        where ``holds`` is ``"yes"``, ``"no"``, ``"not measurable"`` (a measure no run
+        stores, named in ``ours``) or ``"not evaluated"`` (none of its runs analysed; for a
+        claim of :data:`PAPER_CLAIMS`, any of its runs missing); a claim of :data:`CLAIMS`
+        with some runs missing is judged on the others and ``missing`` lists the rest;
+        ``realisations`` maps each run to the count its verdict rests on.
     """
+    out = _evaluate_claims(analyses)
+    out += _evaluate_paper_claims(analyses, series or {})
+    return out
+
+
+def _evaluate_paper_claims(
+    analyses: Mapping[str, Any], series: Mapping[str, Mapping[str, Any]]
+) -> list[dict[str, Any]]:
+    from poregrain.analysis.paper_claims import judge_paper_claim, run_values
+
+    values: dict[str, list[dict[str, Any]]] = {}
+    for name, value in analyses.items():
+        preset = str(name).split("/", 1)[0]
+        items = value if isinstance(value, list) else [value]
+        for k, a in enumerate(items):
+            if a:
+                run = name if len(items) == 1 else f"{preset}/r{k + 1}"
+                values.setdefault(preset, []).append(run_values(a, series.get(run)))
+    out = []
+    for key, claim, runs, paper in PAPER_CLAIMS:
+        missing = [r for r in runs if not values.get(r)]
+        if missing:
+            ours, holds, counts = "—", "not evaluated", {}
+        else:
+            holds, ours, counts = judge_paper_claim(key, {r: values[r] for r in runs})
+        out.append(
+            {
+                "key": key,
+                "claim": claim,
+                "runs": list(runs),
+                "paper": paper,
+                "ours": ours,
+                "holds": holds,
+                "missing": missing,
+                "realisations": counts,
+            }
+        )
+    return out
+
+
+def _evaluate_claims(analyses: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The claims of :data:`CLAIMS` (see :func:`evaluate_claims`)."""
     grouped = _group(analyses)
     out = []
     for key, claim, runs, paper in CLAIMS:

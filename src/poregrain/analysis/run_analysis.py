@@ -22,6 +22,10 @@ Measurements (all SI: Pa, s, m; "rate" is dΦ/dt [1/s]):
   during them, the share of σ_n carried by contacts (contact normal stress on the top
   wall / σ_n).
 * :func:`steady_state` — late-time means (U13 hardening, U14 steady liquefaction).
+* :func:`poregrain.analysis.peaks.pressure_peaks` — the P̄ peak, trough and halves and μ_a's
+  peak from block means (Fig. 8, section 5.1); :func:`poregrain.analysis.peaks.overpressure`
+  — the largest node pressure and when, the rows and snapshot nodes above σ_n (sections
+  5.1, 6.3).
 * :func:`poregrain.plot.analysis.plot_analysis` — ``figures/analysis_*.png``: correlation
   panels, Fig. 18-style scatter, Fig. 15d/16c-style scatter, Fig. 19-style profiles, μ_a
   with events shaded
@@ -52,6 +56,7 @@ from poregrain.analysis.measures import (
     steady_state,
     undrained_response,
 )
+from poregrain.analysis.peaks import overpressure, pressure_peaks
 from poregrain.analysis.protocols import analyze_protocol
 from poregrain.analysis.run_parameters import run_config, run_parameters
 from poregrain.analysis.series import linear_fit, pearson, pressure_extremum
@@ -97,7 +102,8 @@ def analyze_run(
     Returns:
         ``{"run", "directory", "parameters", "correlations", "extremum_slope",
         "window_scan", "transfer_function", "undrained", "profiles", "liquefaction",
-        "steady", "figures"}`` (and ``"protocol"``, the measures of a loading protocol,
+        "steady", "pressure_peaks", "overpressure", "figures"}`` (and ``"protocol"``, the
+        measures of a loading protocol,
         :func:`poregrain.analysis.protocols.analyze_protocol`); ``liquefaction`` holds the
         events by the sustained criterion
         (:func:`poregrain.analysis.drained.sustained_events`) and, under ``raw``, every
@@ -129,6 +135,8 @@ def analyze_run(
         "profiles": pressure_profiles(root, ts, params, rate_source),
         "liquefaction": liquefaction,
         "steady": steady_state(ts, params),
+        "pressure_peaks": pressure_peaks(ts, params),
+        "overpressure": overpressure(ts, params, root),
         "figures": [],
     }
     config = run_config(root)

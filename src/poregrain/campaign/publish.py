@@ -17,7 +17,9 @@ and writes one ``report.md`` and ``claims.json``, with the Fig. 18 slopes of eve
 run and, once the parts hold D3 and D9 series, Fig. 8. A published folder written before
 analyses were published (it has ``campaign.json`` but no ``analyses/``) contributes its
 judged claim rows as they were: a claim none of whose runs has an analysis is carried over
-from the folder that judged it, and the report says so.
+from the folder that judged it, and the report says so. The published series of every run
+are handed to the claims too: the P̄ peak claims read them where an analysis predates
+``pressure_peaks`` (:mod:`poregrain.analysis.claims`).
 
 CLI: ``poregrain campaign table1 --out RUNS --report-only --publish DEST`` (judge the
 finished runs, run nothing, publish) and ``poregrain campaign table1 --combine DIR
@@ -273,6 +275,7 @@ def combine_published(
     judged: list[tuple[Path, dict[str, Any]]] = []
     rows: list[dict[str, Any]] = []
     series: dict[str, tuple[str, Path]] = {}  # preset → (run, its Fig. 8 curves)
+    curves: dict[str, dict[str, Any]] = {}  # run → its published curves (the P̄ peak claims)
     for source in map(Path, sources):
         data, found, summary = _published(source)
         judged.append((source, data))
@@ -290,7 +293,8 @@ def combine_published(
             run = _run_of(path)
             if run in analyses and origin[run] == str(source):  # the copy that counts
                 series.setdefault(run.split("/")[0], (run, path))
-    claims = evaluate_claims(analyses)
+                curves[run] = read_series(path)
+    claims = evaluate_claims(analyses, curves)
     from poregrain.plot.campaign import campaign_figures  # (matplotlib only when combining)
 
     dest.mkdir(parents=True, exist_ok=True)
@@ -344,6 +348,8 @@ def verdict(claim: Mapping[str, Any]) -> str:
     holds = str(claim["holds"])
     if holds == "not evaluated":
         return "**not evaluated**"
+    if holds == "not measurable":
+        return "**not measurable from these runs**"
     counts = claim.get("realisations") or {}
     n_all = len(claim["runs"])
     done = [r for r in claim["runs"] if counts.get(r, 0) >= MIN_REALISATIONS]
