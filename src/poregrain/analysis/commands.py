@@ -41,7 +41,8 @@ from poregrain.analysis.dimensionless import (
     Assessment,
     assess,
 )
-from poregrain.analysis.table1 import Table1Row, evaluate_table1
+from poregrain.analysis.paper_numbers import disagreements, table1_matches
+from poregrain.analysis.table1 import TABLE1_RUNS, Table1Row, evaluate_table1
 from poregrain.json_data import plain
 
 EXIT_USAGE = 2
@@ -149,6 +150,8 @@ def _table1_text(rows: list[Table1Row]) -> str:
     for r in rows:
         if r.note:
             lines.append(f"{r.run}: {r.note}")
+    lines += ["", "Where the paper's own numbers disagree with its equations:"]
+    lines += [f"- {d.text()}" for d in disagreements()]
     return "\n".join(lines)
 
 
@@ -192,7 +195,28 @@ def _assessment_text(a: Assessment) -> str:
     lines.append(f"critical dPhi (LP_u = 1, Eq. 41) = {_fmt(a.critical_delta_porosity, '.4g')}")
     if a.liquefaction_potential is None:
         lines.append("(LP_u needs --delta-porosity)")
-    return "\n".join(lines)
+    return "\n".join(lines + _table1_lines(a))
+
+
+def _table1_lines(a: Assessment) -> list[str]:
+    """The Table 1 runs the assessed layer is, with what the paper prints for them and
+    where its numbers disagree with its equations."""
+    names = table1_matches(a.sigma_n, a.zeta, a.v_sh, a.k0)
+    if not names:
+        return []
+    printed = {r.run: r for r in TABLE1_RUNS}
+    lines = [
+        "",
+        "Table 1 run(s) with these parameters: "
+        + ", ".join(
+            f"{n} (printed De {printed[n].paper_de}, LP {printed[n].paper_lp})" for n in names
+        ),
+    ]
+    found = [d for d in disagreements() if set(d.runs) & set(names)]
+    if found:
+        lines.append("Where the paper's own numbers for them disagree with its equations:")
+        lines += [f"- {d.text()}" for d in found]
+    return lines
 
 
 def assess_command(args: argparse.Namespace) -> int:
