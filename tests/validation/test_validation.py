@@ -51,3 +51,23 @@ def test_validate_subcommand_parses() -> None:
     args = build_parser().parse_args(["validate", "fluidization", "--quick", "--out", "x"])
     assert args.quick and args.out == "x" and args.test == "fluidization"
     assert callable(args.func)
+
+
+def test_sedimentation_readings_bias_and_se(monkeypatch) -> None:
+    seen = []
+
+    def fake(setup, c):  # error known per (reading, seed)
+        seen.append((setup.buoyancy, setup.seed, c))
+        return {"error": (0.1 if setup.buoyancy else -0.2) + 0.01 * setup.seed}
+
+    monkeypatch.setattr(sedimentation, "run_sedimentation", fake)
+    out = sedimentation.run_readings(seeds=(1, 2, 3), solid_fractions=(0.3,))
+    model = out["readings"]["model"]["fractions"][0]
+    printed = out["readings"]["printed"]["fractions"][0]
+    assert model["bias"] == pytest.approx(0.12) and printed["bias"] == pytest.approx(-0.18)
+    assert model["bias_se"] == pytest.approx(0.01 / 3**0.5)
+    assert out["readings"]["model"]["rho_eff"] == pytest.approx(2640.0 - 1000.0)
+    assert out["readings"]["printed"]["rho_eff"] == pytest.approx(2640.0)
+    assert sorted(seen) == sorted((b, s, 0.3) for b in (True, False) for s in (1, 2, 3))
+    with pytest.raises(ValueError, match="reading"):
+        sedimentation.run_readings(readings=("literal",))

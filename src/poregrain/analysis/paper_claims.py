@@ -15,7 +15,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from poregrain.analysis import claims as C
+from poregrain.analysis import claim_thresholds as C
 from poregrain.analysis.peaks import series_peaks
 
 __all__ = ["judge_paper_claim", "order_holds", "run_values"]

@@ -62,7 +62,8 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -267,3 +268,63 @@ def full_setup() -> SedimentationSetup:
         window=0.15,
         samples=60,
     )
+
+
+#: the two readings of the paper's ρ (module docstring): name → buoyancy
+READINGS = {"model": True, "printed": False}
+
+
+def run_readings(
+    setup: SedimentationSetup | None = None,
+    seeds: Sequence[int] = (1, 2, 3),
+    readings: Sequence[str] = ("model", "printed"),
+    solid_fractions: Sequence[float] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """The two-reading plan (module docstring): each reading × packing × solid fraction.
+
+    Args:
+        setup: base setup (default :func:`full_setup`); its ``buoyancy`` and ``seed`` are
+            replaced by each reading's and packing's.
+        seeds: lattice seeds, one packing each.
+        readings: names of :data:`READINGS`.
+        solid_fractions: default the setup's.
+        progress: called with a line after each run.
+
+    Returns:
+        ``{"readings": {name: {"rho_eff" [kg/m³], "fractions": [{"solid_fraction",
+        "errors", "bias", "bias_se", "n", "wall_s"}]}}, "seeds", "setup"}`` — ``bias`` is the
+        mean of u_s/u_s(Eq. 25) − 1 over the packings and ``bias_se`` its standard error.
+
+    Raises:
+        ValueError: an unknown reading.
+    """
+    import time
+
+    base = setup or full_setup()
+    fractions = tuple(base.solid_fractions if solid_fractions is None else solid_fractions)
+    out: dict[str, Any] = {"seeds": list(seeds), "readings": {}}
+    for name in readings:
+        if name not in READINGS:
+            raise ValueError(f"reading must be one of {sorted(READINGS)}, not {name!r}")
+        s = replace(base, buoyancy=READINGS[name])
+        rows = []
+        for c in fractions:
+            errors, walls = [], []
+            for seed in seeds:
+                t0 = time.perf_counter()
+                errors.append(run_sedimentation(replace(s, seed=seed), c)["error"])
+                walls.append(time.perf_counter() - t0)
+                if progress:
+                    progress(f"{name} 1-Phi={c} seed {seed}: {errors[-1]:+.4f} ({walls[-1]:.0f} s)")
+            n = len(errors)
+            mean = float(np.mean(errors))
+            se = float(np.std(errors, ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+            rows.append(
+                {"solid_fraction": c, "errors": errors, "bias": mean, "bias_se": se, "n": n,
+                 "wall_s": walls}
+            )  # fmt: skip
+        rho = s.contact.density - (s.fluid_density if s.buoyancy else 0.0)
+        out["readings"][name] = {"rho_eff": rho, "fractions": rows}
+    out["setup"] = {k: v for k, v in asdict(base).items() if k != "contact"}
+    return out
