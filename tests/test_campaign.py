@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from poregrain import campaign
+from poregrain.analysis.claims import PAPER_CLAIMS
 from poregrain.campaign.legs import LEGS_FILE as LEGS
 from poregrain.errors import ConfigError
 
@@ -56,7 +57,8 @@ def test_reduced_campaign(finished) -> None:
     assert "](../table1/figures/campaign_slope.png)" in doc
     assert doc.split("## Figures")[0] == report.split("## Figures")[0]
     data = json.loads((out / "campaign.json").read_text())
-    assert {c["key"] for c in data["claims"]} == {c[0] for c in campaign.CLAIMS}
+    every = (*campaign.CLAIMS, *PAPER_CLAIMS)  # the seven and the paper's other statements
+    assert {c["key"] for c in data["claims"]} == {c[0] for c in every}
     assert all(row["total_wall_s"] > 0 for row in data["table"])
     assert data["settings"]["duration"] == DURATION
 
@@ -429,7 +431,8 @@ def test_combine_fills_the_claims_table_of_a_doc(finished, tmp_path: Path, capsy
     report = (combined / "report.md").read_text().splitlines()
     assert table[0] == "| claim | runs | paper | ours | holds | judged |"
     assert table[1] == "|---|---|---|---|---|---|"
-    assert all(row in report for row in table) and len(table) == 2 + 7  # header, rule, claims
+    n_claims = len(campaign.CLAIMS) + len(PAPER_CLAIMS)
+    assert all(row in report for row in table) and len(table) == 2 + n_claims  # header, rule
     bare = tmp_path / "bare.md"
     bare.write_text("no markers\n")
     elsewhere = tmp_path / "elsewhere"
