@@ -33,13 +33,37 @@ the rest are averaged in space, the samples in time. Samples start after ``start
 approaches its terminal velocity (5τ: within 1 %). The viscosity defaults to 1e-2 Pa s (ten
 times water), which makes τ ≤ 6 ms and lets the suspension reach its terminal speed within
 a fraction of a grain diameter of fall; Eq. 25 scaled by u_sed does not depend on η.
+
+Where the paper is ambiguous, and the two readings run (:func:`run_readings`):
+
+* ρ: the paper prints ∇P = ρ_s g (1 − Φ) and u_sed = r² ρ_s g/(20η), where the
+  fluidization test beside it uses ρ_s − ρ_f. Reading ``"model"`` (ours, the default):
+  gravity with buoyancy, ρ_eff = ρ_s − ρ_f, in the model and the theory. Reading
+  ``"printed"``: ρ_eff = ρ_s in both, i.e. the model without buoyancy
+  (``buoyancy=False``, a weightless fluid), the only model for which the printed ∇P is
+  the force balance. The literal mixture — a buoyant model against the printed u_sed —
+  needs no run: it is our reading times (ρ_s − ρ_f)/ρ_s = 0.621 for quartz in water, a
+  bias of −37.9 % at every solid fraction.
+* η: the test prints no viscosity; the paper's runs use water, 1e-3 Pa s. Eq. 25 in
+  units of u_sed does not depend on η, but the fall before the terminal speed does:
+  about u_term · 5τ ∝ 1/η², 0.4 d at 1e-2 Pa s and 40–150 d at 1e-3 Pa s (solid
+  fractions 0.4–0.3), more than the 60 d box holds. Both readings therefore run at
+  η = 1e-2 Pa s.
+
+The plan of the two-reading run, fixed before it ran: :func:`full_setup` (24 columns ×
+60 d, solid fractions 0.3, 0.35, …, 0.6, first sample after 5τ, averaging window 0.15 s
+with 60 samples), packings (lattice seeds) 1, 2 and 3, both readings; the verdict of each
+reading is the mean bias u_s/u_s(Eq. 25) − 1 ± its standard error over the packings,
+per solid fraction. Where the whole set would take more than about 15 minutes of one
+core, only the first solid fraction (0.3) is run, and the cost is reported.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -244,3 +268,63 @@ def full_setup() -> SedimentationSetup:
         window=0.15,
         samples=60,
     )
+
+
+#: the two readings of the paper's ρ (module docstring): name → buoyancy
+READINGS = {"model": True, "printed": False}
+
+
+def run_readings(
+    setup: SedimentationSetup | None = None,
+    seeds: Sequence[int] = (1, 2, 3),
+    readings: Sequence[str] = ("model", "printed"),
+    solid_fractions: Sequence[float] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """The two-reading plan (module docstring): each reading × packing × solid fraction.
+
+    Args:
+        setup: base setup (default :func:`full_setup`); its ``buoyancy`` and ``seed`` are
+            replaced by each reading's and packing's.
+        seeds: lattice seeds, one packing each.
+        readings: names of :data:`READINGS`.
+        solid_fractions: default the setup's.
+        progress: called with a line after each run.
+
+    Returns:
+        ``{"readings": {name: {"rho_eff" [kg/m³], "fractions": [{"solid_fraction",
+        "errors", "bias", "bias_se", "n", "wall_s"}]}}, "seeds", "setup"}`` — ``bias`` is the
+        mean of u_s/u_s(Eq. 25) − 1 over the packings and ``bias_se`` its standard error.
+
+    Raises:
+        ValueError: an unknown reading.
+    """
+    import time
+
+    base = setup or full_setup()
+    fractions = tuple(base.solid_fractions if solid_fractions is None else solid_fractions)
+    out: dict[str, Any] = {"seeds": list(seeds), "readings": {}}
+    for name in readings:
+        if name not in READINGS:
+            raise ValueError(f"reading must be one of {sorted(READINGS)}, not {name!r}")
+        s = replace(base, buoyancy=READINGS[name])
+        rows = []
+        for c in fractions:
+            errors, walls = [], []
+            for seed in seeds:
+                t0 = time.perf_counter()
+                errors.append(run_sedimentation(replace(s, seed=seed), c)["error"])
+                walls.append(time.perf_counter() - t0)
+                if progress:
+                    progress(f"{name} 1-Phi={c} seed {seed}: {errors[-1]:+.4f} ({walls[-1]:.0f} s)")
+            n = len(errors)
+            mean = float(np.mean(errors))
+            se = float(np.std(errors, ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+            rows.append(
+                {"solid_fraction": c, "errors": errors, "bias": mean, "bias_se": se, "n": n,
+                 "wall_s": walls}
+            )  # fmt: skip
+        rho = s.contact.density - (s.fluid_density if s.buoyancy else 0.0)
+        out["readings"][name] = {"rho_eff": rho, "fractions": rows}
+    out["setup"] = {k: v for k, v in asdict(base).items() if k != "contact"}
+    return out
