@@ -6,6 +6,8 @@ site_dir: site
 strict: true
 exclude_docs: |
   hooks/
+hooks:
+  - docs/hooks/studies.py  # the studies' reports and figures (studies/) in the site
 theme:
   name: mkdocs
 nav:

@@ -13,7 +13,7 @@ cell — each measure's paired difference in its standard errors — the study a
 
     .venv/bin/python studies/convergence/table.py --overview \\
         studies/convergence/results/*.json --markdown studies/convergence/results/overview.md \\
-        --figure docs/figures/convergence_overview.png
+        --figure studies/convergence/results/overview.png
 
 For every run the script measures, over t ≥ ``--from`` (default 0.02 s, after the initial
 dilation): the sustained liquefaction events per second and the raw μ_a ≤ 0 dips per

@@ -4,7 +4,8 @@
 
 Reads each run folder (analysis by :func:`poregrain.analysis.run_analysis.analyze_run`, which
 holds the protocol's measures, :mod:`poregrain.analysis.protocols`), writes
-``studies/protocols/results.json`` and the figures under ``docs/figures/protocols/``.
+``studies/protocols/results.json`` and the figures under ``studies/protocols/figures/``
+(docs/protocols.md shows them).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from poregrain.json_data import write_json  # noqa: E402
 from poregrain.write.readers import read_timeseries  # noqa: E402
 
 HERE = Path(__file__).parent
-FIGURES = HERE.parent.parent / "docs" / "figures" / "protocols"
+FIGURES = HERE / "figures"
 
 
 def _wall_times(runs: Path) -> dict[str, float]:

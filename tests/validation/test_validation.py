@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from poregrain.validation import effective_stress, fluidization, report, sedimentation
@@ -26,10 +28,19 @@ def test_loading_pairs_spread() -> None:
 
 
 @pytest.mark.slow  # twelve experiments on 12x36 grains (about 30 s)
-def test_effective_stress_quick() -> None:
-    """About 30 s on one core: six dry and six wet experiments on 12 × 36 grains."""
+def test_effective_stress_quick(tmp_path) -> None:
+    """About 30 s on one core: six dry and six wet experiments on 12 × 36 grains; then the
+    page and its figure as ``poregrain validate --docs`` writes them (the page in docs/, the
+    figure under studies/validation/figures/, linked relative to the page)."""
     res = effective_stress.EffectiveStressTest(effective_stress.quick_setup()).run()
-    assert res["passed"], report.verdict({**res, "wall_time_s": 0.0})
+    res = {**res, "quick": True, "wall_time_s": 0.0}
+    assert res["passed"], report.verdict(res)
+    path = report.write_results({"effective-stress": res}, tmp_path / "out")
+    (tmp_path / "docs").mkdir()
+    page = report.write_docs(path, tmp_path / "docs")
+    links = re.findall(r"!\[effective-stress\]\(([^)]+)\)", page.read_text())
+    assert links == ["../studies/validation/figures/effective-stress.png"]
+    assert (page.parent / links[0]).resolve().stat().st_size > 10_000
 
 
 @pytest.mark.slow  # a validation run (CI also runs `poregrain validate all --quick`)

@@ -9,7 +9,8 @@ summary fields the report uses (``analyses/<preset>_r<i>.json``) and the figures
 links, flattened into ``figures/``, and for the first realisation of each preset the curves
 of a Fig. 8 panel (``series/<preset>_r<i>.npz``: Φ̄, the windowed dΦ̄/dt, P̄, μ_a, as means
 of blocks of rows, at most `SERIES_POINTS`, :func:`poregrain.plot.campaign.fig8_series`) —
-into a folder meant for the repository (e.g. ``docs/ensemble/2026-12-17``).
+into a folder meant for the repository (the Table 1 ensemble's parts are under
+``studies/table1/parts/``, e.g. ``studies/table1/parts/d9``).
 
 :func:`combine_published` then judges the claims once over all runs of several published
 folders (:func:`poregrain.analysis.claims.evaluate_claims`, the same rule as one campaign)

@@ -10,6 +10,7 @@ Each test's physics setup is a library function a user can call with their own p
 load sharing, the energy of an undamped oscillation, the grid-scale force transfer;
 docs/physics.md).
 
-:mod:`.report` writes ``validation.json``, the figures and ``docs/validation.md``;
+:mod:`.report` writes ``validation.json``, the figures and ``docs/validation.md``
+(its figures under ``studies/validation/figures/``);
 :mod:`.commands` adds ``poregrain validate`` to the CLI.
 """

@@ -42,6 +42,10 @@ def register(subparsers) -> None:
     p.add_argument("test", choices=(*TESTS, "all"))
     p.add_argument("--quick", action="store_true", help="reduced sizes (CI)")
     p.add_argument("--out", default="validation", help="output folder (default ./validation)")
-    p.add_argument("--docs", default=None, help="also write DOCS/validation.md and figures")
+    p.add_argument(
+        "--docs",
+        default=None,
+        help="also write DOCS/validation.md, its figures into DOCS/../studies/validation/figures",
+    )
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_validate)

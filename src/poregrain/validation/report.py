@@ -1,4 +1,5 @@
-"""Run the validation tests, write ``validation.json``, the figures and ``docs/validation.md``.
+"""Run the validation tests, write ``validation.json``, the figures and ``docs/validation.md``
+(the figures it shows under ``studies/validation/figures/``).
 
 matplotlib (Agg) is imported only inside the figure functions.
 """
@@ -143,8 +144,9 @@ def write_results(results: dict[str, dict], out: Path) -> Path:
     return write_json(out / "validation.json", results, ensure_ascii=False)
 
 
-def markdown(results: dict[str, Any], figures: str = "figures/validation") -> str:
-    """``docs/validation.md`` from a ``validation.json`` record."""
+def markdown(results: dict[str, Any], figures: str = "../studies/validation/figures") -> str:
+    """``docs/validation.md`` from a ``validation.json`` record; ``figures`` is the figures'
+    folder relative to the page."""
     lines = [
         "# Validation: the paper's section-3 tests",
         "",
@@ -219,12 +221,16 @@ def markdown(results: dict[str, Any], figures: str = "figures/validation") -> st
     return "\n".join(lines) + "\n"
 
 
-def write_docs(json_paths: Path | list[Path], docs: Path) -> Path:
-    """Copy the figures under ``docs/figures/validation/`` and write ``docs/validation.md``.
+def write_docs(json_paths: Path | list[Path], docs: Path, figures: Path | None = None) -> Path:
+    """Write ``docs/validation.md`` and copy the figures it shows into ``figures``.
 
     ``json_paths``: one ``validation.json`` or several (merged in order, later tests win),
     e.g. full runs of some tests and quick runs of others; each section states its size.
+    ``figures``: default ``studies/validation/figures`` beside ``docs`` (the repository's
+    layout: docs/ holds the page, studies/ the results behind it); the page links the
+    figures relative to itself.
     """
+    import os
     import shutil
 
     paths = [Path(json_paths)] if isinstance(json_paths, str | Path) else list(json_paths)
@@ -235,12 +241,14 @@ def write_docs(json_paths: Path | list[Path], docs: Path) -> Path:
             results[name] = r
             sources[name] = Path(jp).parent
     results = {n: results[n] for n in TESTS if n in results}
-    dest = docs / "figures" / "validation"
+    docs = Path(docs)
+    dest = docs.parent / "studies" / "validation" / "figures" if figures is None else Path(figures)
     dest.mkdir(parents=True, exist_ok=True)
     for name, r in results.items():
         shutil.copyfile(sources[name] / r["figure_file"], dest / r["figure_file"])
     path = docs / "validation.md"
-    path.write_text(markdown(results))
+    link = Path(os.path.relpath(dest.resolve(), docs.resolve())).as_posix()
+    path.write_text(markdown(results, figures=link))
     return path
 
 
