@@ -3,12 +3,12 @@
 Numba checks a cached kernel against the modification time of the file that defines it
 alone. poregrain's drivers inline the phase functions of other files (`poregrain.stepping`
 inlines `poregrain.grains.engine`, `poregrain.fluid.step`, …), so an edit of one of those
-files left the drivers' cached machine code in use: a stale kernel ran the old pressure
-solve once (2026-12-16), and an edit of the pair loop was ignored until the cache was
-cleared (2026-12-17). So the kernels are cached in a folder named by a hash of the kernel
-sources (every module of the grain, fluid, stepping and walls folders, and any other module
-that mentions ``njit``): an edit of any of them, or another version, compiles into a fresh
-folder; an edit elsewhere (the CLI, the analysis) keeps the compiled kernels.
+files would leave the drivers' cached machine code in use: the old pressure solve, or the
+pair loop as it was before the edit, would run until the cache was cleared. So the kernels
+are cached in a folder named by a hash of the kernel sources (every module of the grain,
+fluid, stepping and walls folders, and any other module that mentions ``njit``): an edit
+of any of them, or another version, compiles into a fresh folder; an edit elsewhere (the
+CLI, the analysis) keeps the compiled kernels.
 
 The folder is ``$NUMBA_CACHE_DIR/poregrain-<hash>`` when ``NUMBA_CACHE_DIR`` is set, else
 ``$XDG_CACHE_HOME/poregrain/numba/<hash>`` (``~/.cache/poregrain/numba/<hash>``). Numba has

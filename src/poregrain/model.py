@@ -50,8 +50,8 @@ class Model:
             default: the constant V_sh of ``walls`` (the paper's runs).
         contact_history: start from the contact springs of the preparation
             (``grains.contacts``), so that a frictional packing starts at rest; default
-            False: springs start at zero (the behaviour of every run reported before
-            2026-12-16; a packing compacted with friction then settles at the start).
+            False: springs start at zero (a packing compacted with friction then settles
+            at the start).
         energy_audit: keep the energy audit's running sums (`energy`, named slots ``E_*``
             of :mod:`poregrain.grains.parameters`) and add them to `diagnostics`; the audit
             runs the serial driver (``parallel`` is then ignored).

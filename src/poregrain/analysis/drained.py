@@ -69,7 +69,7 @@ WINDOW_FACTOR = 2.7832
 #: contacts' share is the smaller of the top wall's contact stress over σ_n and the layer's
 #: mean effective stress (σ_n − P̄)/σ_n — at a drained wall P = 0, so the wall contacts
 #: carry σ_n whatever happens inside (version 1 used the wall alone and could never fire
-#: in a drained layer; found on the D12 convergence runs, before any claim was judged).
+#: in a drained layer; every claim is judged with version 2).
 EVENT_CRITERION: dict[str, float] = {
     "friction": 0.0,
     "duration": 1e-4,

@@ -1,6 +1,6 @@
 """Measures of the loading protocols (:mod:`poregrain.walls.loading`), from a run's time series.
 
-The criteria are fixed here before any protocol run was looked at (2026-12-16):
+The criteria were fixed here before any protocol run was looked at:
 
 - **Velocity steps** (`velocity_steps`): the steady friction of a segment is the mean of
   μ_a = τ/σ_n over its second half (`STEADY_FRACTION`), with the standard error of the means

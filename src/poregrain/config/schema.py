@@ -155,9 +155,8 @@ _LAYER = TableSchema(
             "least_loaded",
             "how the loose preparation removes free grains from the compacted layer: the "
             "least-loaded first (grains without contacts, then the weakest) until "
-            "loose_porosity, or by contact count (rattler_contacts, repeatedly; the rule of "
-            "the runs reported before 2026-12-17, whose porosity depends on the packing: "
-            "0.24-0.30 for the 24x70 layer at 2.4 MPa)",
+            "loose_porosity, or by contact count (rattler_contacts, repeatedly; its porosity "
+            "depends on the packing: 0.24-0.30 for the 24x70 layer at 2.4 MPa)",
             choices=("least_loaded", "contacts"),
         ),
         _f(
@@ -184,9 +183,9 @@ _LAYER = TableSchema(
             bool,
             False,
             "start the run from the contact springs of the preparation, so that a packing "
-            "compacted with friction starts at rest (dense only; false: springs start at zero, "
-            "as in every run reported before 2026-12-16 — a friction-0.5 packing at 0.15 MPa "
-            "then compacts 68 µm in its first 1.2 ms)",
+            "compacted with friction starts at rest (dense only; false: springs start at "
+            "zero, and a friction-0.5 packing at 0.15 MPa then compacts 68 µm in its first "
+            "1.2 ms)",
         ),
         Field(
             "packing_cache",

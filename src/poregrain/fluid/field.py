@@ -395,8 +395,8 @@ class FluidField:
 
     def set_state(self, state: dict):
         """Restore from `get_state` (in place: arrays handed out by `arrays` stay valid).
-        Also reads states written before 2026-12-16, whose ``work`` array held the clock
-        (its first `N_CLOCK` entries) before the node blocks."""
+        Also reads the older layout without a ``clock`` entry, whose ``work`` array held
+        the clock (its first `N_CLOCK` entries) before the node blocks."""
         state = dict(state)
         if "clock" not in state and "work" in state:  # the old layout: convert
             old = np.asarray(state["work"])

@@ -44,7 +44,7 @@ from ..walls.shear_walls import ShearWalls
 from .hertz_mindlin import HertzMindlin
 from .packing import layer_porosity, loose_packing
 
-#: 2 (2026-12-20): masses and the layer thickness through the C library's pow
+#: 2: masses and the layer thickness through the C library's pow
 #: (:mod:`poregrain.libm`), so that a seed prepares the same layer on every CPU; layers
 #: cached by version 1 on AVX-512 machines differ and are prepared again.
 PREPARATION_VERSION = 2
@@ -106,7 +106,7 @@ def _read_cache(path: Path, density: float) -> tuple[GrainState, Box, dict] | No
                 int(blocks[2]),
                 density,
             )
-            if "pair_i" in data.files:  # (cache files before 2026-12-16 lack the springs)
+            if "pair_i" in data.files:  # (older cache files lack the springs)
                 state.contacts = {
                     "pair_i": data["pair_i"],
                     "pair_j": data["pair_j"],
