@@ -20,8 +20,6 @@ import re
 from pathlib import Path
 from typing import Any
 
-from mkdocs.structure.files import File, Files
-
 ROOT = Path(__file__).resolve().parents[2]
 STUDIES = ROOT / "studies"
 
@@ -31,8 +29,10 @@ KINDS = frozenset({".md", ".png", ".gif", ".svg", ".jpg"})
 _LINK = re.compile(r"(\]\()([^)\s]+)(\))")
 
 
-def on_files(files: Files, config: Any) -> Files:
+def on_files(files: Any, config: Any) -> Any:
     """Add the studies' pages and figures to the site, at ``studies/...``."""
+    from mkdocs.structure.files import File
+
     for path in sorted(STUDIES.rglob("*")):
         if path.is_file() and path.suffix.lower() in KINDS:
             uri = path.relative_to(ROOT).as_posix()
@@ -50,7 +50,7 @@ def _site_uri(path: Path, docs: Path) -> str | None:
     return None
 
 
-def on_page_markdown(markdown: str, page: Any, config: Any, files: Files) -> str:
+def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
     """Rewrite the page's relative links from repository paths to site paths."""
     docs = Path(config["docs_dir"]).resolve()
     here = Path(page.file.abs_src_path).resolve().parent
