@@ -24,11 +24,19 @@ docs: $(VENV)/.installed-docs  # the docs and the API reference (from the docstr
 demo: $(STAMP)
 	$(BIN)/poregrain run --out runs/demo --overwrite
 
-test: $(STAMP)
-	$(BIN)/python -m pytest --durations=20
+# the serial kernels compile first (tests/warm_kernels.py); the tests then run on every core
+# (pytest-xdist). `make slow` adds the multi-threaded drivers' tests, their kernels compiled
+# beside the serial ones on a second core, and run them last and alone.
+PYTEST := POREGRAIN_TEST_WARMUP=0 $(BIN)/python -m pytest
 
-slow: $(STAMP)  # the long physics tests (minutes; CI runs them), not the paper-length runs
-	$(BIN)/python -m pytest --slow -m "slow and not long" --durations=20
+test: $(STAMP)
+	POREGRAIN_TEST_WARMUP=0 $(BIN)/python tests/warm_kernels.py serial
+	$(PYTEST) -n auto --dist loadfile --durations=20
+
+slow: $(STAMP)  # the long physics tests and the multi-threaded drivers (minutes; CI runs them)
+	POREGRAIN_TEST_WARMUP=0 $(BIN)/python tests/warm_kernels.py all
+	$(PYTEST) --slow -n auto --dist loadfile -m "slow and not long and not threads" --durations=20
+	$(PYTEST) --slow -m "threads and not long" --durations=10
 
 long: $(STAMP)  # the paper-length runs (U14 for 0.5 s: about 15 min on 2 cores)
 	$(BIN)/python -m pytest --slow -m long --durations=20

@@ -1,12 +1,14 @@
 """Shared test configuration and fixtures.
 
-``--slow``: tests marked ``@pytest.mark.slow`` (physics validation, long runs) are skipped
-unless pytest is given ``--slow`` (``make slow``).
+``--slow``: tests marked ``@pytest.mark.slow`` (physics validation, long runs) and
+``@pytest.mark.threads`` are skipped unless pytest is given ``--slow`` (``make slow``).
 
-Tests marked ``@pytest.mark.threads`` run the multi-threaded drivers. They run last, and at
-the start of the session a background process (``tests/warm_kernels.py``) compiles those
+Tests marked ``@pytest.mark.threads`` run the multi-threaded drivers, whose first compilation
+takes minutes of one core: they run with ``make slow`` (which CI runs), last, and at the
+start of such a session a background process (``tests/warm_kernels.py``) compiles those
 drivers into the kernel cache on the other core, so that they are loaded, not compiled,
-when their tests come (``POREGRAIN_TEST_WARMUP=0`` turns this off).
+when their tests come (``POREGRAIN_TEST_WARMUP=0`` turns this off; ``make slow`` compiles
+them beforehand instead).
 
 ``random_walk_model``: a factory for :class:`RandomWalkModel`, a deterministic stand-in for
 ``poregrain.Model`` that follows its protocol (``advance`` may return early, RNG state in
@@ -41,11 +43,11 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     # the multi-threaded tests last (stable order otherwise), their kernels warmed meanwhile
     items.sort(key=lambda item: "threads" in item.keywords)
     if not config.getoption("--slow"):
-        skip = pytest.mark.skip(reason="slow test: run with --slow")
+        skip = pytest.mark.skip(reason="slow or multi-threaded test: run with --slow")
         for item in items:
-            if "slow" in item.keywords:
+            if "slow" in item.keywords or "threads" in item.keywords:
                 item.add_marker(skip)
-    threaded = [i for i in items if "threads" in i.keywords and "slow" not in i.keywords]
+    threaded = [i for i in items if "threads" in i.keywords and config.getoption("--slow")]
     if threaded and os.environ.get("POREGRAIN_TEST_WARMUP", "1") != "0" and not _WARMUP:
         warm = Path(__file__).with_name("warm_kernels.py")
         _WARMUP.append(
