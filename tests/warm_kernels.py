@@ -10,8 +10,9 @@ cache (the folder of :mod:`poregrain.kernel_cache`), in two groups that share no
 * ``threads``: the two-region and team drivers, dry and coupled.
 
 ``make test`` runs the ``serial`` group before pytest, ``make slow`` both at once in two
-processes (``all``, one per core), and pytest then loads the kernels from the cache. ``conftest.py`` runs the ``threads`` group in the background of a plain
-``pytest`` session (``POREGRAIN_TEST_WARMUP=0`` turns that off). It changes nothing a test
+processes (``all``, one per core), and pytest then loads the kernels from the cache.
+``conftest.py`` runs the ``threads`` group in the background of a plain ``pytest --slow``
+session (``POREGRAIN_TEST_WARMUP=0`` turns that off). It changes nothing a test
 sees: a kernel not yet cached when its test runs is compiled by the test.
 
 ``python tests/warm_kernels.py [serial|threads|all]`` (default ``threads``).
@@ -80,7 +81,7 @@ def warm_all() -> int:
         for group in ("serial", "threads")
     }
     status = 0
-    for group, proc in procs.items():
+    for proc in procs.values():
         code = proc.wait()
         status = status or code
     print(f"kernels compiled or loaded in {time.perf_counter() - t0:.0f} s", flush=True)
