@@ -37,7 +37,7 @@ EXECUTION = {"serial": (False, False, 1), "regions": (True, False, 2), "team": (
 
 def layer():
     """The 12×12 layer compacted at 2.4 MPa, seed 3 (from the packing cache when there)."""
-    return pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    return pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
 
 
 def run_case(start, physics: str, execution: str) -> dict[str, np.ndarray]:

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 import poregrain as pg
-from poregrain.grains import parameters as gp
+from poregrain.state import W_FLUID_X_TOP
 from threads import advance_with_threads, needs_threads
 
 
 @pytest.fixture(scope="module")
 def layer36(tmp_path_factory):
     """The 24×36 layer compacted at 2.4 MPa (cached)."""
-    return pg.prepare_layer(24, 36, normal_stress=2.4e6, seed=1)
+    return pg.prepare_layer(24, 36, walls=pg.ShearWalls(2.4e6), seed=1)
 
 
 @pytest.mark.parametrize("pressure", [0.5e6, 1.2e6])
@@ -126,7 +126,7 @@ def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps, grain_fo
     assert np.abs(team.ext - serial.ext).max() < 1e-6 * np.abs(serial.ext).max()
     assert abs(team.wall[8] - serial.wall[8]) < 1e-6 * abs(serial.wall[8])
     # the adjoint force's x-traction on the (undrained) top wall; none with the central force
-    fx_serial, fx_team = serial.wall[gp.W_FLUID_X_TOP], team.wall[gp.W_FLUID_X_TOP]
+    fx_serial, fx_team = serial.wall[W_FLUID_X_TOP], team.wall[W_FLUID_X_TOP]
     assert (fx_serial != 0.0) == (grain_force == "adjoint")
     assert abs(fx_team - fx_serial) <= 1e-6 * abs(fx_serial)
     assert team.fluid.field.clock[0] == serial.fluid.field.clock[0]  # the sub-step clock

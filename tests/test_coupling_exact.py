@@ -19,7 +19,7 @@ FORCES = ["central", "adjoint"]
 @pytest.fixture(scope="module")
 def layer():
     """The 12×12 layer compacted at 2.4 MPa (cached; shared with the energy-audit tests)."""
-    return pg.prepare_layer(12, 12, normal_stress=SIGMA, seed=3)
+    return pg.prepare_layer(12, 12, walls=pg.ShearWalls(SIGMA), seed=3)
 
 
 @pytest.mark.parametrize("grain_force", FORCES)

@@ -1,4 +1,5 @@
-"""The source tree's shape (issue 13): small modules, no import circle, short kernel signatures.
+"""The source tree's shape (issue 13): small modules, no import circle, one-way layers of the
+core, short kernel signatures.
 
 Static checks with :mod:`ast` over ``src/poregrain``; nothing is imported.
 
@@ -9,6 +10,12 @@ Static checks with :mod:`ast` over ``src/poregrain``; nothing is imported.
   goes to the module named; ``from pkg import name`` goes to ``pkg.name`` when that is a
   module, else to ``pkg`` (its ``__init__``). Parent packages run implicitly by an import
   are not edges (every module would otherwise meet ``poregrain/__init__``);
+* the core's layers (:data:`LAYERS`, docs/architecture.md "Layers") are one-way: a module of
+  the core imports modules of its own layer or of a lower one, never of a higher layer and
+  never a module outside the core (the core sits below everything else);
+* no packed array (:data:`PACKED`: the per-pair constants, the grains' and the fluid's
+  parameters, the wall state, the fluid's clock) is indexed by a number: its slots and
+  columns are named (``pconst[p, PC_KN]``, ``rparams[RP_BETA]``, ``wall[W_Y_TOP]``);
 * no function decorated with Numba's ``njit`` (``@njit``, ``@njit(...)``, ``@numba.njit``,
   ``@nb.njit(...)``) takes more than :data:`MAX_KERNEL_ARGS` parameters.
 """
@@ -22,6 +29,21 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "poregrain"
 MAX_LINES = 650
 MAX_KERNEL_ARGS = 20
+#: Names of the packed arrays whose slots are named constants (never indexed by a number)
+PACKED = frozenset({"pconst", "rp", "ip", "rparams", "iparams", "frp", "fip", "wall", "clock"})
+#: The core's layers, lowest first (docs/architecture.md, "Layers"): each entry is a module
+#: or a package (with every module under it).
+LAYERS = (
+    ("poregrain.errors", "poregrain.checks", "poregrain.parameters", "poregrain.libm"),
+    ("poregrain.state",),
+    ("poregrain.grains",),
+    ("poregrain.walls",),
+    ("poregrain.fluid",),
+    ("poregrain.stepping",),
+    ("poregrain.coupling",),
+    ("poregrain.model",),
+    ("poregrain.preparation",),
+)
 
 
 def _modules() -> dict[str, Path]:
@@ -110,6 +132,46 @@ def import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
     return sorted(circles)
 
 
+def layer_of(module: str) -> int | None:
+    """The index in :data:`LAYERS` of the layer holding ``module``, None outside the core."""
+    for rank, layer in enumerate(LAYERS):
+        if any(module == entry or module.startswith(entry + ".") for entry in layer):
+            return rank
+    return None
+
+
+def layer_climbs(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """(importer, imported) for every import of a core module that goes to a higher layer
+    or out of the core."""
+    climbs = []
+    for module, targets in sorted(graph.items()):
+        rank = layer_of(module)
+        if rank is None:
+            continue
+        for target in sorted(targets):
+            other = layer_of(target)
+            if other is None or other > rank:
+                climbs.append((module, target))
+    return climbs
+
+
+def numbered_slots(source: str) -> list[tuple[int, str]]:
+    """(line, text) of every subscript of a :data:`PACKED` array (``x[...]`` or
+    ``obj.x[...]``) with an integer literal among its indices."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if not isinstance(node, ast.Subscript):
+            continue
+        value = node.value
+        name = getattr(value, "id", None) or getattr(value, "attr", None)
+        if name not in PACKED:
+            continue
+        index = node.slice.elts if isinstance(node.slice, ast.Tuple) else [node.slice]
+        if any(isinstance(e, ast.Constant) and isinstance(e.value, int) for e in index):
+            found.append((node.lineno, ast.unparse(node)))
+    return found
+
+
 def _is_njit(decorator: ast.expr) -> bool:
     target = decorator.func if isinstance(decorator, ast.Call) else decorator
     if isinstance(target, ast.Name):
@@ -147,6 +209,20 @@ def test_no_import_circle() -> None:
     assert not circles, f"import circles among poregrain modules: {circles}"
 
 
+def test_the_core_layers_are_one_way() -> None:
+    climbs = layer_climbs(import_graph())
+    assert not climbs, f"imports that climb the core's layers ({LAYERS}): {climbs}"
+
+
+def test_no_packed_array_is_indexed_by_a_number() -> None:
+    numbered = {}
+    for path in sorted((SRC / PACKAGE).rglob("*.py")):
+        found = numbered_slots(path.read_text(encoding="utf-8"))
+        if found:
+            numbered[str(path.relative_to(SRC))] = found
+    assert not numbered, f"packed arrays indexed by a number, not a named slot: {numbered}"
+
+
 def test_no_kernel_over_the_argument_limit() -> None:
     wide = [s for s in kernel_signatures() if s[3] > MAX_KERNEL_ARGS]
     assert not wide, f"njit functions over {MAX_KERNEL_ARGS} parameters: {wide}"
@@ -160,6 +236,23 @@ def test_the_checks_see_what_they_check() -> None:
     assert import_circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert import_circles({"a": {"b"}, "b": set()}) == []
     assert len(kernel_signatures()) > 10
+    src = "pconst[p, 0] = 1\nrs = pconst[p, PC_RADII]\nm.wall[1]\nrp[R_MU]\nx[0]\nwall[:3]\n"
+    assert numbered_slots(src) == [(1, "pconst[p, 0]"), (3, "m.wall[1]")]
+    # every layer holds modules, and the climbs are found
+    for layer in LAYERS:
+        assert all(any(m == e or m.startswith(e + ".") for m in graph) for e in layer), layer
+    assert layer_of("poregrain.grains.engine") < layer_of("poregrain.walls.motion")
+    assert layer_of("poregrain.write.hdf5") is None
+    fake = {
+        "poregrain.grains.engine": {"poregrain.walls.loading", "poregrain.state"},
+        "poregrain.model": {"poregrain.preparation", "poregrain.write.hdf5"},
+        "poregrain.runner": {"poregrain.model"},
+    }
+    assert layer_climbs(fake) == [
+        ("poregrain.grains.engine", "poregrain.walls.loading"),
+        ("poregrain.model", "poregrain.preparation"),
+        ("poregrain.model", "poregrain.write.hdf5"),
+    ]
     src = "@njit\ndef f(a):\n pass\n@numba.njit(cache=True)\ndef g(a, b):\n pass\n"
     decorated = [
         n

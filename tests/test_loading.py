@@ -9,12 +9,13 @@ import pytest
 import poregrain as pg
 from poregrain.errors import ConfigError
 from poregrain.grains import parameters as gp
+from poregrain.state import W_DRIVE, W_LOAD_POINT, W_TIME, W_TRAVEL, W_V_X
 from poregrain.walls.loading import Loading
 
 
 @pytest.fixture(scope="module")
 def layer():
-    return pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    return pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
 
 
 def _model(layer, loading, fluid=None):
@@ -29,12 +30,12 @@ def test_velocity_steps_move_the_wall_at_each_segment_velocity(layer):
     segs = ((300 * dt, 0.2), (300 * dt, 1.5), (300 * dt, 0.0))
     m = _model(layer, Loading("velocity_steps", segments=segs))
     for _, v in segs:
-        x0 = float(m.wall[gp.W_TRAVEL])
+        x0 = float(m.wall[W_TRAVEL])
         m.advance(300, dt)
-        assert m.wall[gp.W_V_X] == v
-        assert float(m.wall[gp.W_TRAVEL]) - x0 == pytest.approx(v * 300 * dt, rel=1e-12, abs=1e-18)
+        assert m.wall[W_V_X] == v
+        assert float(m.wall[W_TRAVEL]) - x0 == pytest.approx(v * 300 * dt, rel=1e-12, abs=1e-18)
     m.advance(50, dt)  # after the last segment its velocity goes on
-    assert m.wall[gp.W_V_X] == 0.0
+    assert m.wall[W_V_X] == 0.0
 
 
 def test_spring_force_is_stiffness_times_load_point_minus_wall(layer):
@@ -44,12 +45,12 @@ def test_spring_force_is_stiffness_times_load_point_minus_wall(layer):
     assert m.rp[gp.R_LOAD_A] == K * m.box.area
     m.advance(400, dt)
     for _ in range(5):
-        expected = m.rp[gp.R_LOAD_A] * (m.wall[gp.W_LOAD_POINT] - m.wall[gp.W_TRAVEL])
+        expected = m.rp[gp.R_LOAD_A] * (m.wall[W_LOAD_POINT] - m.wall[W_TRAVEL])
         m.advance(1, dt)
-        assert m.wall[gp.W_DRIVE] == expected
-    assert m.wall[gp.W_LOAD_POINT] == pytest.approx(v_lp * 405 * dt, rel=1e-12)
+        assert m.wall[W_DRIVE] == expected
+    assert m.wall[W_LOAD_POINT] == pytest.approx(v_lp * 405 * dt, rel=1e-12)
     d = m.diagnostics()
-    assert d["drive_stress"] == pytest.approx(m.wall[gp.W_DRIVE] / m.box.area)
+    assert d["drive_stress"] == pytest.approx(m.wall[W_DRIVE] / m.box.area)
 
 
 @pytest.mark.parametrize("ratio, runaway", [(0.05, False), (1.5, True)])
@@ -61,12 +62,12 @@ def test_stress_control_stops_below_the_strength_and_accelerates_above(layer, ra
     speeds = []
     for _ in range(6):
         m.advance(500, dt)
-        speeds.append(float(m.wall[gp.W_V_X]))
+        speeds.append(float(m.wall[W_V_X]))
     if runaway:
         assert all(b > a > 0 for a, b in zip(speeds, speeds[1:], strict=False))
         assert speeds[-1] > 1.0
     else:
-        assert abs(speeds[-1]) < 0.01 and float(m.wall[gp.W_TRAVEL]) < 1e-4
+        assert abs(speeds[-1]) < 0.01 and float(m.wall[W_TRAVEL]) < 1e-4
 
 
 def test_cyclic_displacement_returns_to_zero_after_whole_cycles(layer):
@@ -76,9 +77,9 @@ def test_cyclic_displacement_returns_to_zero_after_whole_cycles(layer):
     amp = 2e-5
     m = _model(layer, Loading("cyclic", amplitude=amp, frequency=1.0 / (per * dt)))
     m.advance(per // 2, dt)
-    assert float(m.wall[gp.W_TRAVEL]) == pytest.approx(2 * amp, rel=1e-9)  # half a cycle
+    assert float(m.wall[W_TRAVEL]) == pytest.approx(2 * amp, rel=1e-9)  # half a cycle
     m.advance(per // 2 + 2 * per, dt)
-    assert abs(float(m.wall[gp.W_TRAVEL])) < 1e-9 * amp
+    assert abs(float(m.wall[W_TRAVEL])) < 1e-9 * amp
 
 
 def test_cyclic_normal_stress_oscillates(layer):
@@ -86,7 +87,7 @@ def test_cyclic_normal_stress_oscillates(layer):
     dt = m.stable_dt()
     n = int(round(0.25e-3 / dt))  # a quarter period
     m.advance(n, dt)
-    t = float(m.wall[gp.W_TIME])
+    t = float(m.wall[W_TIME])
     assert t == pytest.approx(n * dt, rel=1e-12)
     assert m.diagnostics()["normal_load"] == pytest.approx(2.4e6 + 1e6 * np.sin(2e3 * np.pi * t))
 
@@ -159,7 +160,7 @@ def test_every_driver_runs_the_loading(layer, kind):
         runs[name] = m
     assert np.array_equal(runs["team"].state.position, runs["regions"].state.position)
     assert np.array_equal(runs["team"].wall, runs["regions"].wall)
-    assert np.abs(runs["team"].wall[gp.W_TRAVEL] - runs["serial"].wall[gp.W_TRAVEL]) < 1e-12
+    assert np.abs(runs["team"].wall[W_TRAVEL] - runs["serial"].wall[W_TRAVEL]) < 1e-12
 
 
 def test_a_runaway_ends_the_run_by_its_criterion(tmp_path):

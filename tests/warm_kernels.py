@@ -19,7 +19,7 @@ import poregrain as pg
 
 
 def main() -> None:
-    state, box, _ = pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)  # golden layer
+    state, box, _ = pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)  # golden layer
     fluids = (None, pg.PoreFluid(permeability_prefactor=4.6e-13))
     numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
     for use_team in (True, False):

@@ -7,9 +7,9 @@ Sparks & Toussaint 2011, Pure Appl. Geophys.). SI units throughout.
 Example (a small dry shear; the names are the ones the CLI builds)::
 
     import poregrain as pg
-    state, box, report = pg.prepare_layer(columns=24, rows=8, normal_stress=2.4e6)
-    model = pg.Model(state, box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
-                     fluid=pg.PoreFluid())
+    walls = pg.ShearWalls(normal_stress=2.4e6, shear_velocity=0.76)  # σ_n given once
+    state, box, report = pg.prepare_layer(columns=24, rows=8, walls=walls)
+    model = pg.Model(state, box, pg.HertzMindlin(), walls, fluid=pg.PoreFluid())
     sim = pg.Simulation(model, dt=model.stable_dt(), stop_time=1e-3)
     sim.add(pg.HDF5Writer("run/output.h5", schedule=pg.TimeInterval(1e-4)))
     sim.run()
@@ -28,8 +28,8 @@ use_kernel_cache()
 from .fluid.boundary_conditions import Drained, PartiallyDrained, Undrained  # noqa: E402
 from .fluid.pore_fluid import PoreFluid  # noqa: E402
 from .grains.hertz_mindlin import HertzMindlin  # noqa: E402
-from .grains.preparation import prepare_layer  # noqa: E402
 from .model import Model, time_step  # noqa: E402
+from .preparation import prepare_layer  # noqa: E402
 from .schedules import (  # noqa: E402
     And,
     IterationInterval,

@@ -47,8 +47,10 @@ from numba import njit
 from .grains import engine
 from .grains.hertz_mindlin import HertzMindlin
 from .grains.parameters import I_N_BOTTOM, I_N_FREE, I_TOP_MODE, R_LENGTH
-from .grains.preparation import prepare_layer
 from .model import Model
+from .preparation import prepare_layer
+from .stepping.serial import integrate
+from .walls.motion import move_walls, wall_sums
 from .walls.shear_walls import ShearWalls
 
 
@@ -65,8 +67,8 @@ def _time_integrate(n, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
                     dt):  # fmt: skip
     no_audit = np.zeros(0)
     for _ in range(n):
-        engine.integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt,
-                         no_audit)  # fmt: skip
+        integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt,
+                  no_audit)  # fmt: skip
 
 
 @njit(cache=True)
@@ -75,8 +77,8 @@ def _time_walls(n, pos, vel, omega, disp, force, rp, ip, wall, dt):
     nb = ip[I_N_BOTTOM]
     nn = pos.shape[0]
     for _ in range(n):
-        engine.wall_sums(force, nf, nb, nn, wall)
-        engine.move_walls(pos, vel, omega, disp, rp, ip, wall, dt, nf, nb, nn, rp[R_LENGTH])
+        wall_sums(force, nf, nb, nn, wall)
+        move_walls(pos, vel, omega, disp, rp, ip, wall, dt, nf, nb, nn, rp[R_LENGTH])
 
 
 #: a phase more than this fraction slower than the baseline fails ``--compare``
@@ -152,10 +154,9 @@ def reference_model(
 ) -> Model:
     """The bench layer (cached packing), ready to shear."""
     contact = HertzMindlin()
-    state, box, _ = prepare_layer(24, rows, 1e-3, normal_stress, contact, seed=1, friction=0.1)
-    return Model(
-        state, box, contact, ShearWalls(normal_stress, 0.76), fluid=fluid, parallel=parallel
-    )
+    walls = ShearWalls(normal_stress, 0.76)
+    state, box, _ = prepare_layer(24, rows, 1e-3, walls, contact, seed=1, friction=0.1)
+    return Model(state, box, contact, walls, fluid=fluid, parallel=parallel)
 
 
 def run_bench(

@@ -20,7 +20,20 @@ from .grains.hertz_mindlin import HertzMindlin
 from .grains.neighbours import PairList
 from .grains.packing import layer_porosity
 from .grains.stepsize import time_step
-from .state import Box, GrainState, WallState
+from .state import (
+    N_WALL,
+    W_DRIVE,
+    W_FLUID_X_TOP,
+    W_LOAD_POINT,
+    W_TIME,
+    W_TRAVEL,
+    W_V_X,
+    W_Y_BOTTOM,
+    W_Y_TOP,
+    Box,
+    GrainState,
+    WallState,
+)
 from .stepping.arrays import GrainArrays, PairArrays, dry_fluid
 from .stepping.execution import Serial, Threads
 from .walls.loading import Loading, normal_load
@@ -105,11 +118,11 @@ class Model:
         self.execution = Threads(n) if self.parallel and not self.energy_audit else Serial()
         self._dry_fluid = dry_fluid()
         self.info = np.zeros(2, dtype=np.int64)
-        #: the walls' state and last contact forces (named slots ``gp.W_*``; `walls_state`)
-        self.wall = np.zeros(gp.N_WALL)
+        #: the walls' state and last contact forces (slots ``W_*`` of `poregrain.state`)
+        self.wall = np.zeros(N_WALL)
         self.walls_state = WallState(self.wall)
-        self.wall[gp.W_Y_BOTTOM] = box.y_bottom
-        self.wall[gp.W_Y_TOP] = box.y_top
+        self.wall[W_Y_BOTTOM] = box.y_bottom
+        self.wall[W_Y_TOP] = box.y_top
         self.steps = 0
         self.fluid = None
         if fluid is not None:
@@ -250,9 +263,9 @@ class Model:
                 self._check_wall(dt)  # (a runaway wall would make the cell grid huge)
                 self._rebuild()
             elif status != engine.OK:
-                self.box.y_top = float(self.wall[gp.W_Y_TOP])
+                self.box.y_top = float(self.wall[W_Y_TOP])
                 raise self._diagnose(status, int(self.info[1]), dt)
-        self.box.y_top = float(self.wall[gp.W_Y_TOP])
+        self.box.y_top = float(self.wall[W_Y_TOP])
         return done
 
     @property
@@ -270,10 +283,10 @@ class Model:
         return isinstance(self.execution, Threads) and self.execution.team_ready()
 
     def _check_wall(self, dt: float) -> None:
-        height = float(self.wall[gp.W_Y_TOP] - self.wall[gp.W_Y_BOTTOM])
+        height = float(self.wall[W_Y_TOP] - self.wall[W_Y_BOTTOM])
         if np.isfinite(height) and height <= self.max_height:
             return
-        self.box.y_top = float(self.wall[gp.W_Y_TOP])
+        self.box.y_top = float(self.wall[W_Y_TOP])
         mass = self.top_wall_mass
         raise InstabilityError(
             f"the top wall left the layer (height {height:.4e} m, more than "
@@ -299,7 +312,7 @@ class Model:
             y = self.state.position[index, 1]
             msg = (
                 f"grain {index} left the layer (y = {y:.4e} m, walls at "
-                f"{self.wall[gp.W_Y_BOTTOM]:.4e} and {self.wall[gp.W_Y_TOP]:.4e} m); likely "
+                f"{self.wall[W_Y_BOTTOM]:.4e} and {self.wall[W_Y_TOP]:.4e} m); likely "
                 f"cause: time step or a too soft contact for the load ({hint})"
             )
             return InstabilityError(msg, step=self.steps, grain=index, cause="escape")
@@ -393,17 +406,17 @@ class Model:
         }
         if self.loading.kind != "velocity":  # the loading's imposed and measured quantities
             w = self.wall
-            out["top_velocity"] = float(w[gp.W_V_X])
-            out["top_travel"] = float(w[gp.W_TRAVEL])
-            out["load_point"] = float(w[gp.W_LOAD_POINT])
-            out["drive_stress"] = float(w[gp.W_DRIVE] / area)
-            out["normal_load"] = float(normal_load(self.rp, self.ip, float(w[gp.W_TIME])) / area)
+            out["top_velocity"] = float(w[W_V_X])
+            out["top_travel"] = float(w[W_TRAVEL])
+            out["load_point"] = float(w[W_LOAD_POINT])
+            out["drive_stress"] = float(w[W_DRIVE] / area)
+            out["normal_load"] = float(normal_load(self.rp, self.ip, float(w[W_TIME])) / area)
         if self.energy_audit:
             out.update(self.energy_terms(ke))
         if self.fluid is not None:
             out.update(self.fluid.diagnostics())
             if self.fluid.params.grain_force == "adjoint":  # (the central force has none)
-                out["fluid_shear_stress"] = float(-self.wall[gp.W_FLUID_X_TOP] / area)
+                out["fluid_shear_stress"] = float(-self.wall[W_FLUID_X_TOP] / area)
         return out
 
     def kinetic_energy(self) -> float:

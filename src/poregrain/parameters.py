@@ -78,9 +78,6 @@ class Field:
         off: the TOML value that stands for the keyword's ``None`` (e.g. ``0.0``), or None
             when the keyword takes no ``None``; it is allowed whatever the range says.
         config: the field is a key of the run configuration (False: constructor only).
-        kernel: a `PoreFluid` field the compiled fluid kernels read: packed into their
-            ``rparams`` after the fixed slots (``poregrain.fluid.layout.real_slot``; a ``None``
-            value is packed as NaN).
     """
 
     name: str
@@ -96,7 +93,6 @@ class Field:
     note: str = ""
     off: Any = None
     config: bool = True
-    kernel: bool = False
 
     def allowed(self) -> str:
         """What this field accepts, in words, e.g. ``'a finite number > 0 [Pa]'``."""
@@ -258,7 +254,6 @@ def parameter(
     off: Any = None,
     type: type | None = None,  # noqa: A002 - the Field attribute's name
     config: bool = True,
-    kernel: bool = False,
     default_factory: Any = dataclasses.MISSING,
 ) -> Any:
     """A dataclass field with its unit, doc and range (see :class:`Field` for the arguments).
@@ -278,7 +273,6 @@ def parameter(
         "off": off,
         "type": type,
         "config": config,
-        "kernel": kernel,
     }
     kw: dict[str, Any] = {"metadata": {METADATA_KEY: spec}}
     if default_factory is not dataclasses.MISSING:

@@ -2,7 +2,7 @@
 
 This is what ``poregrain run`` does, as a library function a Python user (or the campaign
 runner) calls: build the exact objects of the style guide — a layer prepared by
-:func:`poregrain.grains.preparation.prepare_layer`, a :class:`poregrain.model.Model`, a
+:func:`poregrain.preparation.prepare_layer`, a :class:`poregrain.model.Model`, a
 :class:`poregrain.simulation.Simulation` with an HDF5 writer, a checkpointer and a progress
 bar — run it, and write ``summary.json`` and the figures.
 
@@ -36,8 +36,6 @@ import numpy as np
 from . import __version__
 from .config import CONSTRUCTORS, Config, build, load_config
 from .errors import ConfigError, StorageError
-from .grains.parameters import W_V_X
-from .grains.preparation import prepare_layer
 from .grains.stepsize import SAFETY_GROWTH_WARN, effective_safety, time_step
 from .json_data import write_json
 from .memory import (
@@ -46,6 +44,7 @@ from .memory import (
     estimate_memory,
 )
 from .model import Model
+from .preparation import prepare_layer
 from .run_folder import (
     RESUMABLE_KEYS,
     RUN_FILES,
@@ -59,6 +58,7 @@ from .run_folder import (
     refuse_differences,
     resume_point,
 )
+from .state import W_V_X
 
 __all__ = [
     "MAX_STEPS",
@@ -169,18 +169,18 @@ def build_model(
     check_memory(config)
     use_wait_policy(bool(config["run"]["parallel"]))
     contact = build(CONSTRUCTORS["grains"], config["grains"])
+    walls = build(CONSTRUCTORS["walls"], config["walls"])  # σ_n: walls.normal_stress, once
     lay = config["layer"]
-    w = config["walls"]
     t0 = time.perf_counter()
     say(
-        f"preparing a {lay['columns']}x{lay['rows']} layer under {w['normal_stress']:.3g} Pa "
+        f"preparing a {lay['columns']}x{lay['rows']} layer under {walls.normal_stress:.3g} Pa "
         f"({lay['preparation']}; cached after the first time)"
     )
     state, box, report = prepare_layer(
         lay["columns"],
         lay["rows"],
         lay["diameter"],
-        w["normal_stress"],
+        walls,
         contact,
         seed=config["run"]["seed"],
         preparation=lay["preparation"],
@@ -191,7 +191,6 @@ def build_model(
         cache=lay["packing_cache"] or None,
     )
     report["seconds"] = time.perf_counter() - t0
-    walls = build(CONSTRUCTORS["walls"], w)
     grav = config["gravity"]
     model = Model(
         state,
@@ -208,9 +207,9 @@ def build_model(
     )
     if model.fluid is not None:
         # far beyond any physical pressure of the layer: a diagnosis, not a limit
-        model.fluid.pressure_bound = 1e3 * max(w["normal_stress"], 1e5)
+        model.fluid.pressure_bound = 1e3 * max(walls.normal_stress, 1e5)
     run = config["run"]
-    step = time_step(contact, state, box, w["normal_stress"], run["dt_safety"])
+    step = time_step(contact, state, box, walls.normal_stress, run["dt_safety"])
     dt = run["dt"] or step["dt"]
     n_steps = run["duration"] / dt if dt > 0 else math.inf
     if not (math.isfinite(n_steps) and n_steps <= MAX_STEPS):

@@ -1,8 +1,18 @@
-"""Model state: grains as a struct of arrays, and the box they live in.
+"""Model state: grains as a struct of arrays, the box they live in, and the walls' slots.
 
 Shapes and units are documented per field; every array is contiguous float64 unless stated.
 Grains are ordered in three blocks (see ``docs/architecture.md``): free grains, bottom-wall
 half grains, top-wall half grains.
+
+The walls' state is one float array, ``wall`` (float64, `N_WALL`), whose slots ``W_*`` are
+named here (style rule 14: kernels read by name; Numba freezes the integers into the compiled
+code): state — y_bottom, y_top [m], v_top [m/s], x travel of the top wall [m], the fluid
+forces on the top and bottom walls along +y [N] (computed at the end of a step, used by the
+next), the loading's time [s], the top wall's x velocity [m/s] and the spring-slider's load
+point [m]; outputs of the last step — the contact forces (F_x, F_y) on the top and on the
+bottom wall [N] and the loading's driving force along x [N]; then state again: the fluid's
+x-traction on the top and bottom wall grains [N] (the adjoint force's, computed at the end of
+a step for the next; 0 with the central force). `WallState` is their named view.
 """
 
 from __future__ import annotations
@@ -14,6 +24,25 @@ import numpy as np
 from .libm import power
 
 FREE, BOTTOM_WALL, TOP_WALL = 0, 1, 2
+
+# wall: state (0–3, 8–12, 14–15) and the last step's outputs (4–7, 13)
+W_Y_BOTTOM = 0
+W_Y_TOP = 1
+W_V_TOP = 2
+W_TRAVEL = 3
+W_FX_TOP = 4
+W_FY_TOP = 5
+W_FX_BOTTOM = 6
+W_FY_BOTTOM = 7
+W_FLUID_TOP = 8
+W_FLUID_BOTTOM = 9
+W_TIME = 10  # time since the loading started [s] (kinds other than constant V)
+W_V_X = 11  # x velocity of the top wall [m/s]
+W_LOAD_POINT = 12  # x of the spring-slider's load point [m]
+W_DRIVE = 13  # the driving force along x of the spring or the imposed stress [N] (output)
+W_FLUID_X_TOP = 14  # the adjoint force's x-traction on the top wall grains [N] (0: central)
+W_FLUID_X_BOTTOM = 15  # the same on the bottom wall grains [N]
+N_WALL = 16
 
 
 @dataclass
@@ -29,7 +58,7 @@ class GrainState:
         n_free, n_bottom, n_top: sizes of the three blocks.
         contacts: the contact history of the preparation (``pair_i``, ``pair_j``,
             ``pair_spring`` [m]) or None; a `Model` built with ``contact_history=True``
-            starts from it (see :func:`poregrain.grains.preparation.prepare_layer`).
+            starts from it (see :func:`poregrain.preparation.prepare_layer`).
     """
 
     position: np.ndarray
@@ -130,8 +159,8 @@ class Box:
 
 
 class WallState:
-    """The walls' state, a named view of the model's ``wall`` array (the slots ``W_*`` of
-    :mod:`poregrain.grains.parameters`, which the kernels read and write in place).
+    """The walls' state, a named view of the model's ``wall`` array (the slots ``W_*``
+    above, which the kernels read and write in place).
 
     State: ``y_bottom``, ``y_top`` [m], ``v_top`` [m/s] (vertical speed of the top wall),
     ``travel`` [m] (x travel of the top wall), ``fluid_top``, ``fluid_bottom`` [N] (fluid
@@ -142,50 +171,47 @@ class WallState:
     """
 
     def __init__(self, array: np.ndarray) -> None:
-        from .grains import parameters as gp
-
         self.array = array
-        self._gp = gp
 
     def _get(self, slot: int) -> float:
         return float(self.array[slot])
 
     @property
     def y_bottom(self) -> float:
-        return self._get(self._gp.W_Y_BOTTOM)
+        return self._get(W_Y_BOTTOM)
 
     @property
     def y_top(self) -> float:
-        return self._get(self._gp.W_Y_TOP)
+        return self._get(W_Y_TOP)
 
     @property
     def v_top(self) -> float:
-        return self._get(self._gp.W_V_TOP)
+        return self._get(W_V_TOP)
 
     @property
     def travel(self) -> float:
-        return self._get(self._gp.W_TRAVEL)
+        return self._get(W_TRAVEL)
 
     @property
     def fluid_top(self) -> float:
-        return self._get(self._gp.W_FLUID_TOP)
+        return self._get(W_FLUID_TOP)
 
     @property
     def fluid_bottom(self) -> float:
-        return self._get(self._gp.W_FLUID_BOTTOM)
+        return self._get(W_FLUID_BOTTOM)
 
     @property
     def fluid_x_top(self) -> float:
-        return self._get(self._gp.W_FLUID_X_TOP)
+        return self._get(W_FLUID_X_TOP)
 
     @property
     def fluid_x_bottom(self) -> float:
-        return self._get(self._gp.W_FLUID_X_BOTTOM)
+        return self._get(W_FLUID_X_BOTTOM)
 
     @property
     def contact_top(self) -> tuple[float, float]:
-        return self._get(self._gp.W_FX_TOP), self._get(self._gp.W_FY_TOP)
+        return self._get(W_FX_TOP), self._get(W_FY_TOP)
 
     @property
     def contact_bottom(self) -> tuple[float, float]:
-        return self._get(self._gp.W_FX_BOTTOM), self._get(self._gp.W_FY_BOTTOM)
+        return self._get(W_FX_BOTTOM), self._get(W_FY_BOTTOM)

@@ -27,7 +27,7 @@ WAVELENGTHS = (2, 3, 4, 6, 10, 20)
 
 
 def measure() -> dict:
-    layer = pg.prepare_layer(12, 12, normal_stress=SIGMA, seed=3)
+    layer = pg.prepare_layer(12, 12, walls=pg.ShearWalls(SIGMA), seed=3)
     out: dict = {"undrained": {}, "oscillation": {}, "grid": []}
     for force in FORCES:
         out["undrained"][force] = ex.undrained_step(layer, SIGMA, force)

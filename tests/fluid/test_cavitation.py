@@ -11,7 +11,7 @@ import poregrain as pg
 
 @pytest.fixture(scope="module")
 def layer():
-    return pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    return pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
 
 
 def _undrained(layer, floor):
@@ -38,7 +38,7 @@ def test_cavitation_floor_holds_the_pressure_at_or_above_it(layer):
 def test_cavitation_pressure_reaches_the_kernels_and_the_configuration():
     from poregrain.config import load_config
     from poregrain.fluid.field import pack_parameters
-    from poregrain.fluid.pressure import RP_CAVITATION
+    from poregrain.fluid.layout import RP_CAVITATION
 
     cfg = load_config(overrides=["fluid.cavitation_pressure=-1.96e6"])
     assert cfg["fluid"]["cavitation_pressure"] == -1.96e6

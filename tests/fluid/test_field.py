@@ -5,6 +5,7 @@ import pytest
 from fluid_lattice import compacted, make_lattice
 
 from poregrain.fluid import Drained, FluidField, PoreFluid, Undrained, prescribed_motion
+from poregrain.state import N_WALL, W_FLUID_X_TOP, W_V_X
 
 BETA = 4.5e-10
 
@@ -261,7 +262,7 @@ def test_state_is_named_and_old_checkpoint_layout_is_converted():
 
     import poregrain as pg
 
-    state, box, _ = pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    state, box, _ = pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
     fluid = pg.PoreFluid(permeability_prefactor=4.6e-13, top=pg.Undrained(), substeps=3)
 
     def model():
@@ -301,7 +302,7 @@ def test_state_written_before_the_adjoint_force_restores_as_central():
 
     import poregrain as pg
 
-    state, box, _ = pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    state, box, _ = pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
     fluid = pg.PoreFluid(permeability_prefactor=4.6e-13)
     m = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid)
     dt = m.stable_dt()
@@ -335,10 +336,9 @@ def test_checkpoint_written_before_the_wall_x_traction_resumes(tmp_path, grain_f
     it: the same contact and spring forces, the same arithmetic but one term); the central
     force's continuation is again bit for bit."""
     import poregrain as pg
-    from poregrain.grains import parameters as gp
     from poregrain.write.checkpoint import read_checkpoint, write_checkpoint
 
-    state, box, _ = pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    state, box, _ = pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
     fluid = pg.PoreFluid(permeability_prefactor=4.6e-13, grain_force=grain_force,
                          bottom=pg.Undrained(), top=pg.Undrained())  # fmt: skip
 
@@ -352,7 +352,7 @@ def test_checkpoint_written_before_the_wall_x_traction_resumes(tmp_path, grain_f
         dt = m.stable_dt()
         m.advance(300, dt)
         saved = m.get_state()
-        assert saved["wall"].size == gp.N_WALL == 16 and saved["fluid_clock"].size == 21
+        assert saved["wall"].size == N_WALL == 16 and saved["fluid_clock"].size == 21
         old = dict(saved, wall=saved["wall"][:14], fluid_clock=saved["fluid_clock"][:17])
         payload = {"format_version": 1, "model": old, "clock": {"iteration": 300},
                    "simulation": {}, "operations": {}}  # fmt: skip
@@ -363,14 +363,14 @@ def test_checkpoint_written_before_the_wall_x_traction_resumes(tmp_path, grain_f
             r.set_state(st)
             runs.append(r)
         full, resumed = runs
-        assert resumed.wall[gp.W_FLUID_X_TOP] == 0.0 and resumed.wall.size == 16
-        traction = full.wall[gp.W_FLUID_X_TOP]
+        assert resumed.wall[W_FLUID_X_TOP] == 0.0 and resumed.wall.size == 16
+        traction = full.wall[W_FLUID_X_TOP]
         assert (traction != 0.0) == (grain_force == "adjoint")
-        v_full, v_old = (float(r.wall[gp.W_V_X]) for r in runs)
+        v_full, v_old = (float(r.wall[W_V_X]) for r in runs)
         for r in runs:
             r.advance(1, dt)
         if loading is None or grain_force == "central":
-            assert resumed.wall[gp.W_FLUID_X_TOP] == full.wall[gp.W_FLUID_X_TOP]
+            assert resumed.wall[W_FLUID_X_TOP] == full.wall[W_FLUID_X_TOP]
             for r in runs:
                 r.advance(99, dt)
             for key in ("position", "velocity", "fluid_pressure", "wall", "fluid_clock"):
@@ -378,5 +378,5 @@ def test_checkpoint_written_before_the_wall_x_traction_resumes(tmp_path, grain_f
                 assert np.array_equal(a, b), key
         else:
             impulse = traction * dt / full.top_wall_mass
-            dv = (full.wall[gp.W_V_X] - v_full) - (resumed.wall[gp.W_V_X] - v_old)
+            dv = (full.wall[W_V_X] - v_full) - (resumed.wall[W_V_X] - v_old)
             assert dv == pytest.approx(impulse, rel=1e-9)

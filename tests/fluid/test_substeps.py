@@ -18,7 +18,7 @@ from poregrain.fluid.pore_fluid import (
 
 @pytest.fixture(scope="module")
 def layer36():
-    return pg.prepare_layer(24, 36, normal_stress=2.4e6, seed=1)
+    return pg.prepare_layer(24, 36, walls=pg.ShearWalls(2.4e6), seed=1)
 
 
 def test_auto_substeps_is_the_largest_k_within_the_phase_bound():

@@ -12,9 +12,9 @@ import poregrain as pg
 @pytest.mark.slow  # prepares a 24x36 frictional layer (about 40 s)
 def test_frictional_packing_starts_at_rest_with_its_springs():
     # the cyclic-soil preset's layer (24x36, 0.15 MPa, compacted with friction 0.5)
-    state, box, _ = pg.prepare_layer(24, 36, normal_stress=0.15e6, seed=1, friction=0.5)
+    state, box, _ = pg.prepare_layer(24, 36, walls=pg.ShearWalls(0.15e6), seed=1, friction=0.5)
     assert state.contacts is not None and state.contacts["pair_spring"].size > 0
-    again, _, report = pg.prepare_layer(24, 36, normal_stress=0.15e6, seed=1, friction=0.5)
+    again, _, report = pg.prepare_layer(24, 36, walls=pg.ShearWalls(0.15e6), seed=1, friction=0.5)
     assert report["from_cache"]  # the cache holds the springs
     assert np.array_equal(again.contacts["pair_spring"], state.contacts["pair_spring"])
     settle = {}

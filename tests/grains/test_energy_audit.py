@@ -18,6 +18,7 @@ import poregrain as pg
 from conftest import free_grains
 from poregrain.grains import parameters as gp
 from poregrain.grains.hertz_mindlin import HertzMindlin
+from poregrain.state import W_DRIVE, W_FLUID_TOP, W_FLUID_X_TOP, W_FX_TOP, W_V_TOP, W_V_X
 
 R1, R2 = 0.5e-3, 0.45e-3
 ROUND_OFF = 1e-12  # of the initial kinetic energy
@@ -85,7 +86,7 @@ def test_residual_converges_to_first_order_and_closure_stays_round_off(contact, 
 
 @pytest.fixture(scope="module")
 def layer():
-    return pg.prepare_layer(12, 12, normal_stress=2.4e6, seed=3)
+    return pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
 
 
 @pytest.mark.parametrize("fluid", [False, True], ids=["dry", "coupled"])
@@ -207,13 +208,13 @@ def test_adjoint_coupling_books_close_with_the_walls_x_traction_under_a_spring_s
     for _ in range(4000):
         force = model.ext[:nf].copy()
         v0 = s.velocity[:nf].copy()
-        fy, fx, vx0 = w[gp.W_FLUID_TOP], w[gp.W_FLUID_X_TOP], w[gp.W_V_X]
+        fy, fx, vx0 = w[W_FLUID_TOP], w[W_FLUID_X_TOP], w[W_V_X]
         model.advance(1, dt)
-        vx = w[gp.W_V_X]
+        vx = w[W_V_X]
         conventions -= 0.5 * float((force * (s.velocity[:nf] - v0)).sum()) * dt
-        conventions += (w[gp.W_FLUID_TOP] - fy) * w[gp.W_V_TOP] * dt
-        conventions += (w[gp.W_FLUID_X_TOP] - fx) * vx * dt
-        x_power += w[gp.W_FLUID_X_TOP] * vx * dt
+        conventions += (w[W_FLUID_TOP] - fy) * w[W_V_TOP] * dt
+        conventions += (w[W_FLUID_X_TOP] - fx) * vx * dt
+        x_power += w[W_FLUID_X_TOP] * vx * dt
     t = model.energy_terms()
     forcing = t["work_fluid_forcing"]
     assert forcing > 0.0
@@ -222,7 +223,7 @@ def test_adjoint_coupling_books_close_with_the_walls_x_traction_under_a_spring_s
     assert abs(x_power) > 1e-4 * forcing
     # the wall's x dynamics on the last step: contacts, spring and the fluid's traction
     mass = model.top_wall_mass
-    balance = mass * (vx - vx0) / dt - (w[gp.W_FX_TOP] + w[gp.W_DRIVE] + fx)
-    assert fx != 0.0 and abs(balance) < 1e-10 * abs(w[gp.W_FX_TOP])
+    balance = mass * (vx - vx0) / dt - (w[W_FX_TOP] + w[W_DRIVE] + fx)
+    assert fx != 0.0 and abs(balance) < 1e-10 * abs(w[W_FX_TOP])
     d = model.diagnostics()
-    assert d["fluid_shear_stress"] == -w[gp.W_FLUID_X_TOP] / model.box.area
+    assert d["fluid_shear_stress"] == -w[W_FLUID_X_TOP] / model.box.area

@@ -9,8 +9,8 @@ from conftest import free_grains
 from poregrain.errors import InstabilityError
 from poregrain.grains.hertz_mindlin import HertzMindlin
 from poregrain.grains.packing import grain_diameters
-from poregrain.grains.preparation import prepare_layer
 from poregrain.model import Model
+from poregrain.preparation import prepare_layer
 from poregrain.walls import ShearWalls
 from threads import advance_with_threads, needs_threads
 
@@ -44,7 +44,7 @@ def test_momentum_conserved_in_periodic_box(parallel):
 @pytest.fixture(scope="module")
 def packed(tmp_path_factory):
     cache = tmp_path_factory.mktemp("cache")
-    return prepare_layer(12, 12, normal_stress=2.4e6, seed=2, cache=cache)
+    return prepare_layer(12, 12, walls=ShearWalls(normal_stress=2.4e6), seed=2, cache=cache)
 
 
 def test_compacted_packing_carries_load_to_both_walls(packed):
@@ -108,6 +108,8 @@ def test_bad_parameters_name_the_field():
         ShearWalls(normal_stress=-1.0)
     with pytest.raises(ValueError, match="layer.rows"):
         prepare_layer(24, 0, use_cache=False)
+    with pytest.raises(ValueError, match="walls = 2400000.0 is not a ShearWalls"):
+        prepare_layer(24, 3, 1e-3, 2.4e6, use_cache=False)  # sigma_n is the walls' own
 
 
 def _sheared(packed, use_team, steps=3000, threads=None):

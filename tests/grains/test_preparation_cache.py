@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from poregrain.grains.preparation import prepare_layer
+from poregrain.preparation import prepare_layer
+from poregrain.walls import ShearWalls
 
-LAYER = {"columns": 4, "rows": 3, "normal_stress": 2.4e6, "seed": 5}
+LAYER = {"columns": 4, "rows": 3, "walls": ShearWalls(normal_stress=2.4e6), "seed": 5}
 
 
 def _prepare(cache: str, barrier, out: str) -> None:

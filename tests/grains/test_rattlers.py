@@ -8,20 +8,20 @@ import pytest
 
 from poregrain.grains.hertz_mindlin import HertzMindlin
 from poregrain.grains.packing import layer_porosity
-from poregrain.grains.preparation import (
+from poregrain.model import Model
+from poregrain.preparation import (
     grain_load,
     prepare_layer,
     remove_least_loaded,
     remove_rattlers,
 )
-from poregrain.model import Model
 from poregrain.walls import ShearWalls
 
 
 @pytest.fixture(scope="module")
 def dense(tmp_path_factory):
     cache = tmp_path_factory.mktemp("packs")
-    return prepare_layer(12, 12, normal_stress=2.4e6, seed=3, cache=cache)
+    return prepare_layer(12, 12, walls=ShearWalls(normal_stress=2.4e6), seed=3, cache=cache)
 
 
 def _contacts(state, box):
@@ -53,7 +53,7 @@ def test_loose_preparation_reports_its_rule_and_porosity(tmp_path) -> None:
     state, box, report = prepare_layer(
         12,
         12,
-        normal_stress=2.4e6,
+        walls=ShearWalls(normal_stress=2.4e6),
         seed=3,
         cache=tmp_path,
         preparation="loose",

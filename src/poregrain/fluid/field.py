@@ -79,11 +79,13 @@ def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.
     iparams: [nx, ny, bc_bottom, bc_top, forcing, mode, substeps, hold, use_floor, use_cap,
     coupling] (codes ``kernels.BC_*``, ``FORCING_*``, ``MODE_*``, ``COUPLING_*``; hold = 0).
     rparams: [β [1/Pa], η [Pa s], k_c [m²], k_floor [m²], k_cap [m²], P_b bottom [Pa],
-    k_b/(ηδ) bottom [m/(Pa s)], P_b top [Pa], k_b/(ηδ) top [m/(Pa s)]], then the `PoreFluid`
-    fields declared ``parameter(..., kernel=True)`` (``layout.KERNEL_FIELDS``; None → NaN).
+    k_b/(ηδ) bottom [m/(Pa s)], P_b top [Pa], k_b/(ηδ) top [m/(Pa s)], cavitation floor [Pa]
+    (None → NaN)]. This is the one path from `PoreFluid` to the kernels: every slot of
+    ``layout.IP_*``/``RP_*`` is set here (the arrays start as -1 and NaN, so a slot left
+    unset shows; ``tests/fluid/test_field.py`` checks none is).
     """
-    ip = np.zeros(K.N_IPARAMS, dtype=np.int64)
-    rp = np.zeros(K.N_REAL, dtype=np.float64)
+    ip = np.full(K.N_IPARAMS, -1, dtype=np.int64)
+    rp = np.full(K.N_RPARAMS, np.nan, dtype=np.float64)
     bcb, pbb, cb = _bc_code(fluid.bottom, fluid.viscosity)
     bct, pbt, ct = _bc_code(fluid.top, fluid.viscosity)
     ip[K.IP_NX] = nx
@@ -110,9 +112,8 @@ def pack_parameters(fluid: PoreFluid, nx: int, ny: int) -> tuple[np.ndarray, np.
     rp[K.RP_COND_BOTTOM] = cb
     rp[K.RP_PB_TOP] = pbt
     rp[K.RP_COND_TOP] = ct
-    for name in K.KERNEL_FIELDS:  # the fields declared kernel-visible, in their slots
-        value = getattr(fluid, name)
-        rp[K.real_slot(name)] = np.nan if value is None else float(value)
+    cavitation = fluid.cavitation_pressure
+    rp[K.RP_CAVITATION] = np.nan if cavitation is None else float(cavitation)
     return ip, rp
 
 

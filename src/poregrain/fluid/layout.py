@@ -1,10 +1,10 @@
 """Layout of the pore fluid's packed arrays: named slots (style rule 14) and the scratch blocks.
 
-- ``iparams`` (int64) and ``rparams`` (float64): the ``IP_*`` and ``RP_*`` slots below, filled
-  by :func:`poregrain.fluid.field.pack_parameters`. After the fixed ``RP_*`` slots come the
-  `PoreFluid` fields declared with ``parameter(..., kernel=True)``, in declaration order: a
-  kernel reads such a field at ``rparams[real_slot("name")]`` (so a new kernel-visible fluid
-  parameter is its field in ``pore_fluid.py`` and its use in the kernel).
+- ``iparams`` (int64) and ``rparams`` (float64): the ``IP_*`` and ``RP_*`` slots below, every
+  one filled by :func:`poregrain.fluid.field.pack_parameters` — the one path by which a fluid
+  parameter reaches the kernels, which read it by name (``rparams[RP_BETA]``). A new
+  kernel-visible parameter is its field in ``pore_fluid.py``, its slot here, its line in
+  ``pack_parameters`` and its use in the kernel.
 - ``clock`` (float64, `N_CLOCK`): the fluid's scalar state, the ``C_*`` slots (sub-step
   clock, solve count, the walls' fluid forces at the last solve and their change per step,
   the audit's sums, the adjoint force's x-tractions on the walls).
@@ -22,9 +22,6 @@ from __future__ import annotations
 from collections import namedtuple
 
 from numba import njit
-
-from poregrain.fluid.pore_fluid import PoreFluid
-from poregrain.parameters import fields_of
 
 #: The arrays of the fluid a driver and `poregrain.fluid.step.fluid_step` read: P, Φ, Φ at the
 #: last solve (ny, nx) [Pa], [-], [-]; the clock (`N_CLOCK`) and the work array; the packed
@@ -65,7 +62,8 @@ RP_PB_BOTTOM = 5  # bottom reservoir pressure P_b [Pa]
 RP_COND_BOTTOM = 6  # bottom boundary-layer conductance k_b/(η δ) [m/(Pa s)]
 RP_PB_TOP = 7
 RP_COND_TOP = 8
-N_RPARAMS = 9
+RP_CAVITATION = 9  # cavitation floor of P [Pa] (NaN = off)
+N_RPARAMS = 10
 
 # --- codes ------------------------------------------------------------------------------------
 BC_DRAINED = 0
@@ -77,16 +75,6 @@ MODE_COUPLED = 0
 MODE_PRESCRIBED = 1
 COUPLING_CENTRAL = 0  # −V ∇P/(1−Φ), central differences on the nodes (Eq. 8)
 COUPLING_ADJOINT = 1  # the adjoint of the staggered ∇·u_s (energy-consistent)
-
-#: `PoreFluid` fields packed after the fixed ``RP_*`` slots (``parameter(..., kernel=True)``)
-KERNEL_FIELDS = tuple(f.name for f in fields_of(PoreFluid) if f.kernel)
-N_REAL = N_RPARAMS + len(KERNEL_FIELDS)
-
-
-def real_slot(name: str) -> int:
-    """The ``rparams`` slot of the kernel-visible `PoreFluid` field ``name``."""
-    return N_RPARAMS + KERNEL_FIELDS.index(name)
-
 
 # --- clock layout ---------------------------------------------------------------------------
 C_COUNTER = 0  # grain steps since the last fluid solve

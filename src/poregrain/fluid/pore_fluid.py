@@ -193,7 +193,6 @@ class PoreFluid:
         exclusive_maximum=True,
         off=0.0,
         note="0 = off (the paper's model: no floor)",
-        kernel=True,
     )
 
     def __post_init__(self):

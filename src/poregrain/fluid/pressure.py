@@ -59,6 +59,7 @@ from .layout import (
     PHI_MAX,
     PHI_MIN,
     RP_BETA,
+    RP_CAVITATION,
     RP_COND_BOTTOM,
     RP_COND_TOP,
     RP_ETA,
@@ -72,12 +73,8 @@ from .layout import (
     _velocity_blocks,
     _wall_face_lines,
     needs_velocity,
-    real_slot,
 )
 from .transfer import wall_fluid_forces, wall_tractions
-
-#: the cavitation floor of `PoreFluid` [Pa] (NaN: off), a kernel-visible field
-RP_CAVITATION = real_slot("cavitation_pressure")
 
 
 @njit(inline="always")

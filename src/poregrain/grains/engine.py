@@ -1,11 +1,12 @@
-"""Physics phases of the grain step: contact forces over pairs, symplectic integration, walls.
+"""Physics phases of the grain step: contact forces over pairs, symplectic integration.
 
 Loop layer (style rule 4): every function takes plain arrays and scalars and writes into
 preallocated outputs; no objects, I/O or raises. Problems are reported through integer
 status codes that the orchestration layer (:class:`poregrain.model.Model`) turns into
 diagnoses. The drivers that run these phases step after step — serial, two-region and team
-— live in :mod:`poregrain.stepping`; the packed parameters are named in
-:mod:`poregrain.grains.parameters`.
+— live in :mod:`poregrain.stepping`, and move the walls with :mod:`poregrain.walls.motion`
+(this module imports nothing from the walls); the packed parameters and the per-pair
+constants' columns are named in :mod:`poregrain.grains.parameters`.
 
 Forces and torques of a step accumulate in one ``force`` (N, 3) array: F_x, F_y [N] and the
 torque [N m]; the integration reads and zeroes it.
@@ -21,7 +22,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..walls.loading import advance_loading, normal_load, shear_velocity
+from ..state import W_Y_TOP
 from .hertz_mindlin import hertz_mindlin, pair_coefficients
 from .parameters import (
     E_DAMPING,
@@ -31,12 +32,13 @@ from .parameters import (
     E_WORK_DRAG,
     E_WORK_FLUID,
     E_WORK_GRAVITY,
-    E_WORK_WALLS,
     I_DAMPING,
-    I_LOADING,
-    I_N_BOTTOM,
-    I_N_FREE,
-    I_TOP_MODE,
+    PC_DAMPING,
+    PC_KN,
+    PC_KS,
+    PC_R_I,
+    PC_R_J,
+    PC_RADII,
     R_DRAG,
     R_GX,
     R_GY,
@@ -44,20 +46,7 @@ from .parameters import (
     R_LENGTH,
     R_MU,
     R_OVERLAP_LIMIT,
-    R_SPEED_CAP,
-    R_V_SHEAR,
-    R_WALL_MASS,
-    R_Y_LOW,
     R_Y_MARGIN,
-    W_FLUID_TOP,
-    W_FX_BOTTOM,
-    W_FX_TOP,
-    W_FY_BOTTOM,
-    W_FY_TOP,
-    W_TIME,
-    W_TRAVEL,
-    W_V_TOP,
-    W_Y_TOP,
 )
 
 OK, REBUILD, NAN, ESCAPE, OVERLAP = 0, 1, 2, 3, 4
@@ -73,19 +62,20 @@ FASTMATH = False
 
 @njit(cache=True)
 def pair_constants(pair_i, pair_j, m, radius, inv_mass, kn_pre, ks_pre, gamma, mode, pconst):
-    """Fill ``pconst[p] = (R_i+R_j, K_n√R_ij, K_s√R_ij, c, R_i, R_j)`` for every pair."""
+    """Fill row p of ``pconst`` for every pair: R_i+R_j, K_n√R_ij, K_s√R_ij, c, R_i, R_j
+    (the columns ``PC_*`` of :mod:`poregrain.grains.parameters`)."""
     for p in range(m):
         i = pair_i[p]
         j = pair_j[p]
         rs, kn, ks, c = pair_coefficients(
             radius[i], radius[j], inv_mass[i], inv_mass[j], kn_pre, ks_pre, gamma, mode
         )
-        pconst[p, 0] = rs
-        pconst[p, 1] = kn
-        pconst[p, 2] = ks
-        pconst[p, 3] = c
-        pconst[p, 4] = radius[i]
-        pconst[p, 5] = radius[j]
+        pconst[p, PC_RADII] = rs
+        pconst[p, PC_KN] = kn
+        pconst[p, PC_KS] = ks
+        pconst[p, PC_DAMPING] = c
+        pconst[p, PC_R_I] = radius[i]
+        pconst[p, PC_R_J] = radius[j]
 
 
 @njit(inline="always")
@@ -133,33 +123,33 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
         elif dx < -half:
             dx += length
         dy = pos[j, 1] - pos[i, 1]
-        rs = pconst[p, 0]
+        rs = pconst[p, PC_RADII]
         r2 = dx * dx + dy * dy
         if r2 >= rs * rs:
             if audit and spring[p] != 0.0:  # the held spring's energy goes with the contact
                 inv_r = 1.0 / math.sqrt(r2)
                 rate = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy) * inv_r
-                energy[E_STIFFNESS] += spring_stiffness_gain(pconst[p, 2], rs - r2 * inv_r,
+                energy[E_STIFFNESS] += spring_stiffness_gain(pconst[p, PC_KS], rs - r2 * inv_r,
                                                              rate, dt, spring[p])  # fmt: skip
             spring[p] = 0.0
             continue
-        ri = pconst[p, 4]
-        rj = pconst[p, 5]
+        ri = pconst[p, PC_R_I]
+        rj = pconst[p, PC_R_J]
         fx, fy, ft, sp, overlap, fn = hertz_mindlin(
             dx, dy, r2, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1],
-            omega[i] * ri + omega[j] * rj, spring[p], rs, pconst[p, 1], pconst[p, 2],
-            pconst[p, 3], mu, mode, dt,
+            omega[i] * ri + omega[j] * rj, spring[p], rs, pconst[p, PC_KN], pconst[p, PC_KS],
+            pconst[p, PC_DAMPING], mu, mode, dt,
         )  # fmt: skip
         if audit:
             inv_r = 1.0 / math.sqrt(r2)
             dvx = vel[i, 0] - vel[j, 0]
             dvy = vel[i, 1] - vel[j, 1]
             rate = (dvx * dx + dvy * dy) * inv_r
-            f_el = pconst[p, 1] * math.sqrt(overlap) * overlap
+            f_el = pconst[p, PC_KN] * math.sqrt(overlap) * overlap
             energy[E_DAMPING] += (fn - f_el) * rate * dt
             vt = (-dvx * dy + dvy * dx) * inv_r + omega[i] * ri + omega[j] * rj
             energy[E_FRICTION] += abs(ft) * abs(spring[p] + vt * dt - sp)
-            energy[E_STIFFNESS] += spring_stiffness_gain(pconst[p, 2], overlap, rate, dt,
+            energy[E_STIFFNESS] += spring_stiffness_gain(pconst[p, PC_KS], overlap, rate, dt,
                                                          spring[p])  # fmt: skip
         spring[p] = sp
         if not overlap <= limit * min(ri, rj):
@@ -206,32 +196,6 @@ def pair_forces_blocks(pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, 
     if flags > 0:
         return OVERLAP, -1
     return OK, -1
-
-
-@njit(inline="always")
-def wall_sums(force, n_free, n_bottom, n, wall):
-    """Sum the contact forces on each wall into ``wall`` (W_F*_TOP, W_F*_BOTTOM) and zero
-    the wall grains' entries of ``force``."""
-    fxt = 0.0
-    fyt = 0.0
-    for g in range(n_free + n_bottom, n):
-        fxt += force[g, 0]
-        fyt += force[g, 1]
-        force[g, 0] = 0.0
-        force[g, 1] = 0.0
-        force[g, 2] = 0.0
-    fxb = 0.0
-    fyb = 0.0
-    for g in range(n_free, n_free + n_bottom):
-        fxb += force[g, 0]
-        fyb += force[g, 1]
-        force[g, 0] = 0.0
-        force[g, 1] = 0.0
-        force[g, 2] = 0.0
-    wall[W_FX_TOP] = fxt
-    wall[W_FY_TOP] = fyt
-    wall[W_FX_BOTTOM] = fxb
-    wall[W_FY_BOTTOM] = fyb
 
 
 @njit(inline="always")
@@ -287,68 +251,6 @@ def integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
 
 
 @njit(inline="always")
-def top_wall_velocity(v_old, f_fluid, rp, ip, dt, fy_contacts, t):
-    """The top wall's new vertical velocity [m/s] from its velocity ``v_old`` [m/s], the fluid
-    force ``f_fluid`` and the contact force ``fy_contacts`` on it along y [N] under the normal
-    load at the loading's time ``t`` [s] (see `move_walls`); pure, so every thread of a team
-    can evaluate it."""
-    mode = ip[I_TOP_MODE]
-    if mode == 1:
-        return 0.0
-    load = normal_load(rp, ip, t)
-    acc = (fy_contacts + f_fluid - load) / rp[R_WALL_MASS]
-    v = v_old + acc * dt
-    if mode == 2:
-        v -= rp[R_DRAG] * v * dt
-        cap = rp[R_SPEED_CAP]
-        if v > cap:
-            v = cap
-        elif v < -cap:
-            v = -cap
-    return v
-
-
-@njit(inline="always")
-def move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length):
-    """Top wall: along x the loading's velocity (V_sh for the paper's runs); along y
-    ``M ÿ = F_contacts + F_fluid − σ_n L_x h`` (mode 0), fixed (mode 1), or the same with
-    drag and a speed cap (mode 2, preparation). Returns the walls' largest |disp|²."""
-    wall[W_V_TOP] = top_wall_velocity(
-        wall[W_V_TOP], wall[W_FLUID_TOP], rp, ip, dt, wall[W_FY_TOP], wall[W_TIME]
-    )
-    vy = wall[W_V_TOP]
-    if ip[I_LOADING] == 0:  # constant V_sh (Table 1): nothing to integrate
-        vx = rp[R_V_SHEAR]
-        wall[W_TRAVEL] += vx * dt
-    else:  # the loading's law (poregrain.walls.loading)
-        vx = shear_velocity(wall, rp, ip, dt)
-        wall[W_TRAVEL] += vx * dt
-        advance_loading(wall, rp, ip, vx, dt)
-    y_top = wall[W_Y_TOP] + vy * dt
-    wall[W_Y_TOP] = y_top
-    d2max = 0.0
-    for g in range(n_free + n_bottom, n):
-        vel[g, 0] = vx
-        vel[g, 1] = vy
-        omega[g] = 0.0
-        x = pos[g, 0] + vx * dt
-        if x >= length:
-            x -= length
-        elif x < 0.0:
-            x += length
-        pos[g, 0] = x
-        pos[g, 1] = y_top
-        ddx = disp[g, 0] + vx * dt
-        ddy = disp[g, 1] + vy * dt
-        disp[g, 0] = ddx
-        disp[g, 1] = ddy
-        d2 = ddx * ddx + ddy * ddy
-        if d2 > d2max:
-            d2max = d2
-    return d2max
-
-
-@njit(inline="always")
 def bounds_scan(pos, n_free, lo, hi):
     """(NAN or ESCAPE, grain) for the first free grain outside (lo, hi), or (OK, -1)."""
     for g in range(n_free):
@@ -391,45 +293,6 @@ def integrate_free(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp,
     return d2max, bad
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def integrate(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip, wall, dt,
-              energy):  # fmt: skip
-    """Advance velocities and positions one step, zeroing the force buffer; with a
-    non-empty ``energy`` the audit's works (`integrate_grain`, `wall_work`).
-
-    Returns (status, grain): REBUILD when some grain moved more than skin/2 since the last
-    neighbour build, NAN / ESCAPE with the grain when the state went bad."""
-    n = pos.shape[0]
-    n_free = ip[I_N_FREE]
-    n_bottom = ip[I_N_BOTTOM]
-    length = rp[R_LENGTH]
-    wall_sums(force, n_free, n_bottom, n, wall)
-    lo = rp[R_Y_LOW]
-    hi = wall[W_Y_TOP] + rp[R_Y_MARGIN]
-    if energy.shape[0] > 0:
-        d2max, bad = integrate_free(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
-                                    rp, dt, length, lo, hi, n_free, energy, True)  # fmt: skip
-    else:
-        d2max, bad = integrate_free(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
-                                    rp, dt, length, lo, hi, n_free, energy, False)  # fmt: skip
-    d2w = move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length)
-    if energy.shape[0] > 0:
-        energy[E_WORK_WALLS] += wall_work(vel, wall, n_free, n_bottom, n) * dt
-    return step_status(bad, d2max, d2w, pos, n_free, lo, hi, wall, rp)
-
-
-@njit(inline="always")
-def wall_work(vel, wall, n_free, n_bottom, n):
-    """The power the walls put into the layer's contacts [W]: −F·v of each wall, F the
-    contact force on it (`wall_sums`), v the velocity it moved with this step."""
-    power = 0.0
-    if n > n_free + n_bottom:
-        power -= wall[W_FX_TOP] * vel[n - 1, 0] + wall[W_FY_TOP] * vel[n - 1, 1]
-    if n_bottom > 0:
-        power -= wall[W_FX_BOTTOM] * vel[n_free, 0] + wall[W_FY_BOTTOM] * vel[n_free, 1]
-    return power
-
-
 @njit(inline="always")
 def pair_vector(pos, i, j, length):
     """x_j − x_i [m] of a pair, the nearest periodic image along x."""
@@ -450,58 +313,15 @@ def contact_energy(pos, pair_i, pair_j, spring, pconst, m, rp):
     total = 0.0
     for p in range(m):
         dx, dy = pair_vector(pos, pair_i[p], pair_j[p], length)
-        rs = pconst[p, 0]
+        rs = pconst[p, PC_RADII]
         r2 = dx * dx + dy * dy
         if r2 >= rs * rs:
             continue
         overlap = rs - math.sqrt(r2)
         sq = math.sqrt(overlap)
-        total += 0.4 * pconst[p, 1] * sq * overlap * overlap
-        total += 0.5 * pconst[p, 2] * sq * spring[p] * spring[p]
+        total += 0.4 * pconst[p, PC_KN] * sq * overlap * overlap
+        total += 0.5 * pconst[p, PC_KS] * sq * spring[p] * spring[p]
     return total
-
-
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def sum_integrate_parallel(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, ip,
-                           wall, dt, d2buf, acc):  # fmt: skip
-    """Sum the block accumulators per grain (zeroing them) and integrate, in one pass."""
-    n = pos.shape[0]
-    n_free = ip[I_N_FREE]
-    n_bottom = ip[I_N_BOTTOM]
-    length = rp[R_LENGTH]
-    lo = rp[R_Y_LOW]
-    hi = wall[W_Y_TOP] + rp[R_Y_MARGIN]
-    nb = acc.shape[0]
-    nbad = 0
-    no_audit = d2buf[:0]  # an empty float view: the audit runs serial only
-    for g in prange(n):
-        fx = 0.0
-        fy = 0.0
-        tq = 0.0
-        for b in range(nb):
-            fx += acc[b, g, 0]
-            fy += acc[b, g, 1]
-            tq += acc[b, g, 2]
-            acc[b, g, 0] = 0.0
-            acc[b, g, 1] = 0.0
-            acc[b, g, 2] = 0.0
-        force[g, 0] = fx
-        force[g, 1] = fy
-        if g >= n_free:
-            continue
-        force[g, 2] = tq
-        d2buf[g] = integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
-                                   rp, dt, length, no_audit, False)  # fmt: skip
-        y = pos[g, 1]
-        if not (y > lo and y < hi):
-            nbad += 1
-    wall_sums(force, n_free, n_bottom, n, wall)
-    d2max = 0.0
-    for g in range(n_free):
-        if d2buf[g] > d2max:
-            d2max = d2buf[g]
-    d2w = move_walls(pos, vel, omega, disp, rp, ip, wall, dt, n_free, n_bottom, n, length)
-    return step_status(nbad > 0, d2max, d2w, pos, n_free, lo, hi, wall, rp)
 
 
 @njit(cache=True)
@@ -516,16 +336,16 @@ def pair_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip):
         i = pair_i[p]
         j = pair_j[p]
         dx, dy = pair_vector(pos, i, j, length)
-        rs = pconst[p, 0]
+        rs = pconst[p, PC_RADII]
         r2 = dx * dx + dy * dy
         if r2 >= rs * rs:
             continue
-        ri = pconst[p, 4]
-        rj = pconst[p, 5]
+        ri = pconst[p, PC_R_I]
+        rj = pconst[p, PC_R_J]
         _, _, ft, _, _, fn = hertz_mindlin(
             dx, dy, r2, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1],
-            omega[i] * ri + omega[j] * rj, spring[p], rs, pconst[p, 1], pconst[p, 2],
-            pconst[p, 3], rp[R_MU], mode, 0.0,
+            omega[i] * ri + omega[j] * rj, spring[p], rs, pconst[p, PC_KN], pconst[p, PC_KS],
+            pconst[p, PC_DAMPING], rp[R_MU], mode, 0.0,
         )  # fmt: skip
         fn_out[p] = fn
         ft_out[p] = ft

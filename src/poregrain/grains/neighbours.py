@@ -14,6 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .parameters import N_PCONST
+
 
 @njit(cache=True)
 def build_pairs(pos, radius, n_free, length, skin, pair_i, pair_j):
@@ -144,7 +146,7 @@ class PairList:
         self.pair_j = np.zeros(cap, dtype=np.int64)
         self.keys = np.zeros(cap, dtype=np.int64)
         self.spring = np.zeros(cap, dtype=np.float64)
-        self.pconst = np.zeros((cap, 6), dtype=np.float64)
+        self.pconst = np.zeros((cap, N_PCONST), dtype=np.float64)
 
     def rebuild(self, pos: np.ndarray, radius: np.ndarray, n_free: int, length: float) -> None:
         """Rebuild from positions, carrying Δs of surviving pairs."""

@@ -1,10 +1,11 @@
 """Named slots of the grain engine's packed arrays (style rule 14: kernels read by name).
 
 The grain and wall parameters reach the kernels as two small arrays, filled by
-:meth:`poregrain.model.Model._pack` through these names; the wall state is one float array.
-Numba freezes module-level integers into the compiled code, so ``rp[R_SIGMA_N]`` costs what
-``rp[5]`` did (the same machine code: chosen over records/named tuples of scalars, which
-would change every kernel's signature for no gain — the golden-results test checks the bits).
+:meth:`poregrain.model.Model._pack` through these names; the contact law's per-pair constants
+are one (M, `N_PCONST`) array. Numba freezes module-level integers into the compiled code,
+so ``rp[R_SIGMA_N]`` costs what ``rp[5]`` did (the same machine code: chosen over
+records/named tuples of scalars, which would change every kernel's signature for no gain —
+the golden-results test checks the bits).
 
 ``rp`` (float64, `N_REAL`): the contact law (K_n, K_s [Pa], γ, μ), the box (L_x [m]), the
 top wall's load (σ_n [Pa], area L_x h [m²], V_sh [m/s], mass [kg]), body force (g_x, g_y
@@ -17,15 +18,12 @@ of the ``"compact"`` top-wall mode [m/s].
 top grains) and the top wall mode (0 stress-controlled, 1 fixed, 2 stress-controlled with a
 capped speed and drag).
 
-``wall`` (float64, `N_WALL`): state — y_bottom, y_top [m], v_top [m/s], x travel of the top
-wall [m], the fluid forces on the top and bottom walls along +y [N] (computed at the end of
-a step, used by the next), the loading's time [s], the top wall's x velocity [m/s] and the
-spring-slider's load point [m]; outputs of the last step — the contact forces (F_x, F_y) on
-the top and on the bottom wall [N] and the loading's driving force along x [N]; then state
-again: the fluid's x-traction on the top and bottom wall grains [N] (the adjoint force's,
-computed at the end of a step for the next; 0 with the central force). A state with fewer
-slots (written before the loading's or the traction's slots) is read with the missing ones
-at 0 (:meth:`poregrain.model.Model.set_state`).
+``pconst`` (float64, (M, `N_PCONST`)): the per-pair constants of the contact law, one row
+per listed pair, filled at each neighbour-list build
+(:func:`poregrain.grains.engine.pair_constants`): R_i + R_j [m], K_n√R_ij and K_s√R_ij (the
+prefactors of Eqs. 4–7), the damping coefficient, R_i and R_j [m].
+
+The wall state's slots (``W_*``) are named with the state, in :mod:`poregrain.state`.
 
 The loading slots (``R_LOAD_*``, ``I_LOADING``, ``I_N_SEGMENTS``, the segment table after
 ``N_REAL``) are filled by :func:`poregrain.walls.loading.pack`.
@@ -69,24 +67,14 @@ I_LOADING = 5  # the loading kind (poregrain.walls.loading.KINDS)
 I_N_SEGMENTS = 6
 N_INT = 7
 
-# wall: state (0–3, 8–12, 14–15) and the last step's outputs (4–7, 13)
-W_Y_BOTTOM = 0
-W_Y_TOP = 1
-W_V_TOP = 2
-W_TRAVEL = 3
-W_FX_TOP = 4
-W_FY_TOP = 5
-W_FX_BOTTOM = 6
-W_FY_BOTTOM = 7
-W_FLUID_TOP = 8
-W_FLUID_BOTTOM = 9
-W_TIME = 10  # time since the loading started [s] (kinds other than constant V)
-W_V_X = 11  # x velocity of the top wall [m/s]
-W_LOAD_POINT = 12  # x of the spring-slider's load point [m]
-W_DRIVE = 13  # the driving force along x of the spring or the imposed stress [N] (output)
-W_FLUID_X_TOP = 14  # the adjoint force's x-traction on the top wall grains [N] (0: central)
-W_FLUID_X_BOTTOM = 15  # the same on the bottom wall grains [N]
-N_WALL = 16
+# pconst: per-pair constants (columns)
+PC_RADII = 0  # R_i + R_j [m]
+PC_KN = 1  # K_n √R_ij
+PC_KS = 2  # K_s √R_ij
+PC_DAMPING = 3  # the normal damping coefficient c
+PC_R_I = 4  # R_i [m]
+PC_R_J = 5  # R_j [m]
+N_PCONST = 6
 
 # energy: the audit's running sums [J] (Model(energy_audit=True); empty when off). Works on
 # the free grains (contacts' forces and torques, the fluid, the body force, the drag), the

@@ -12,8 +12,9 @@ functions. Shapes and units:
   the last neighbour build [m]; ``energy`` the energy audit's running sums [J] (named slots
   ``E_*`` of :mod:`poregrain.grains.parameters`; empty when the audit is off; only the serial
   driver adds to it).
-- `PairArrays`: ``pair_i``, ``pair_j`` (int64), ``spring`` Δs [m], ``pconst`` (M, 6) per-pair
-  constants, ``m`` the number of pairs in use.
+- `PairArrays`: ``pair_i``, ``pair_j`` (int64), ``spring`` Δs [m], ``pconst`` (M, `N_PCONST`)
+  per-pair constants (columns ``PC_*`` of :mod:`poregrain.grains.parameters`), ``m`` the
+  number of pairs in use.
 - `FluidArrays` (defined in :mod:`poregrain.fluid.layout`): P, Φ, the clock, the work array,
   the packed parameters, reference positions and held forces of the fluid. A dry model
   passes `dry_fluid` (tiny arrays of the same types, so one compiled driver serves both).

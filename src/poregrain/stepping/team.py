@@ -66,6 +66,8 @@ from poregrain.grains.parameters import (
     R_LENGTH,
     R_Y_LOW,
     R_Y_MARGIN,
+)
+from poregrain.state import (
     W_FLUID_BOTTOM,
     W_FLUID_TOP,
     W_FLUID_X_BOTTOM,
@@ -75,6 +77,7 @@ from poregrain.grains.parameters import (
     W_Y_BOTTOM,
     W_Y_TOP,
 )
+from poregrain.walls.motion import move_walls, top_wall_velocity, wall_sums
 
 from . import barrier
 
@@ -146,7 +149,7 @@ def team_integrate(g0, g1, acc, touch, g, rp, dt, lo, hi):
 @njit(inline="always")
 def team_top_contact_force(acc, n_top0, n):
     """Σ over the top wall grains of their y contact force, in the order `team_walls` (and
-    `engine.wall_sums`) uses, so every block gets the same bits."""
+    `poregrain.walls.motion.wall_sums`) uses, so every block gets the same bits."""
     nb = acc.shape[0]
     fyt = 0.0
     for k in range(n_top0, n):
@@ -175,9 +178,9 @@ def team_walls(acc, g, rp, ip, wall, dt):
             fy += acc[u, k, 1]
         force[k, 0] = fx
         force[k, 1] = fy
-    engine.wall_sums(force, n_free, n_bottom, n, wall)
-    return engine.move_walls(pos, g.vel, g.omega, g.disp, rp, ip, wall, dt, n_free, n_bottom, n,
-                             rp[R_LENGTH])  # fmt: skip
+    wall_sums(force, n_free, n_bottom, n, wall)
+    return move_walls(pos, g.vel, g.omega, g.disp, rp, ip, wall, dt, n_free, n_bottom, n,
+                      rp[R_LENGTH])  # fmt: skip
 
 
 @njit(inline="always")
@@ -378,8 +381,8 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
         y_top_new = y_top
         if fluid_on:  # the top wall's new height, as the walls' own update computes it
             fyt = team_top_contact_force(acc, n_wall0, n)
-            y_top_new += engine.top_wall_velocity(v_top_old, wall[W_FLUID_TOP], rp, ip, dt,
-                                                  fyt, t_old) * dt  # fmt: skip
+            y_top_new += top_wall_velocity(v_top_old, wall[W_FLUID_TOP], rp, ip, dt, fyt,
+                                           t_old) * dt  # fmt: skip
         lo_y = rp[R_Y_LOW]
         hi_y = y_top + rp[R_Y_MARGIN]
         d2max, nbad = team_integrate(g0, g1, acc, tch, g, rp, dt, lo_y, hi_y)

@@ -32,9 +32,9 @@ import numpy as np
 
 from ..fluid import Drained, PoreFluid
 from ..grains.hertz_mindlin import HertzMindlin
-from ..grains.preparation import prepare_layer
 from ..model import Model
-from ..state import Box, GrainState
+from ..preparation import prepare_layer
+from ..state import W_FLUID_TOP, W_FY_TOP, Box, GrainState
 from ..walls.shear_walls import ShearWalls
 from .common import linear_fit
 
@@ -131,10 +131,11 @@ class EffectiveStressTest:
         if self._reference is not None:
             return self._reference
         s = self.setup
+        walls = ShearWalls(s.normal_stress, 0.0)
         state, box, report = prepare_layer(
-            s.columns, s.rows, s.diameter, s.normal_stress, s.contact, s.seed, cache=s.cache
+            s.columns, s.rows, s.diameter, walls, s.contact, s.seed, cache=s.cache
         )
-        model = Model(state, box, s.contact, ShearWalls(s.normal_stress, 0.0))
+        model = Model(state, box, s.contact, walls)
         dt = model.stable_dt(s.safety, stress=s.normal_stress * (1.0 + 2.0 * s.max_step))
         gauges = {"bottom": np.arange(1), "top": np.arange(2, 3), "preparation": report}
         steps = self._settle(model, dt, gauges, s.normal_stress)
@@ -175,7 +176,7 @@ class EffectiveStressTest:
             steps += s.chunk
             now = self._lengths(model, gauges)
             change = max(abs(a - b) / max(abs(a), 1e-300) for a, b in zip(now, last))
-            wall = (model.wall[5] + model.wall[8]) / model.box.area
+            wall = (model.wall[W_FY_TOP] + model.wall[W_FLUID_TOP]) / model.box.area
             calm = calm + 1 if change < s.tolerance and abs(wall / load - 1.0) < 1e-4 else 0
             if calm >= 2:
                 return steps

@@ -26,9 +26,9 @@ import numpy as np
 from ..errors import InstabilityError
 from ..fluid import PoreFluid, Undrained
 from ..fluid.field import FluidField
-from ..grains import parameters as gp
 from ..grains.hertz_mindlin import HertzMindlin
 from ..model import Model
+from ..state import W_FLUID_BOTTOM, W_FLUID_TOP, W_V_TOP, W_Y_BOTTOM, W_Y_TOP
 from ..walls.shear_walls import ShearWalls
 
 #: k_c [m²] of the "locally undrained" layer: no Darcy flow within a run (at Φ = 0.2 the
@@ -37,7 +37,7 @@ NO_FLOW_PREFACTOR = 1e-25
 
 
 def _height(model: Model) -> float:
-    return float(model.wall[gp.W_Y_TOP] - model.wall[gp.W_Y_BOTTOM])
+    return float(model.wall[W_Y_TOP] - model.wall[W_Y_BOTTOM])
 
 
 def _settled_mean(model: Model, dt: float, steps: int, chunk: int, what) -> float:
@@ -174,7 +174,7 @@ def oscillation_energy(
     sigma = float(normal_stress)
     settle_model = Model(state.copy(), box, HertzMindlin(friction=0.0), ShearWalls(sigma, 0.0))
     settle_model.advance(settle, settle_model.stable_dt())
-    settled_box = replace(box, y_top=float(settle_model.wall[gp.W_Y_TOP]))
+    settled_box = replace(box, y_top=float(settle_model.wall[W_Y_TOP]))
     fluid = PoreFluid(bottom=Undrained(), top=Undrained(), grain_force=grain_force,
                       permeability_prefactor=permeability_prefactor)  # fmt: skip
     load = (1.0 + step) * sigma
@@ -194,23 +194,23 @@ def oscillation_energy(
     def one_step():
         nonlocal grains_term, wall_term
         force = model.ext[:nf].copy()
-        f_wall = model.wall[gp.W_FLUID_TOP]
+        f_wall = model.wall[W_FLUID_TOP]
         v0 = s.velocity[:nf].copy()
         model.advance(1, dt)
         grains_term += -0.5 * float((force * (s.velocity[:nf] - v0)).sum()) * dt
-        wall_term += (model.wall[gp.W_FLUID_TOP] - f_wall) * model.wall[gp.W_V_TOP] * dt
+        wall_term += (model.wall[W_FLUID_TOP] - f_wall) * model.wall[W_V_TOP] * dt
         return v0
 
     try:
         for _ in range(steps // every):
             u = model.elastic_energy()
             e_fluid = model.fluid.field.stored_energy(h)
-            y = float(model.wall[gp.W_Y_TOP])
-            v_wall = model.wall[gp.W_V_TOP]
+            y = float(model.wall[W_Y_TOP])
+            v_wall = model.wall[W_V_TOP]
             terms = model.energy_terms()
             v0 = one_step()
             k = 0.5 * float((s.mass[:nf] * (v0 * s.velocity[:nf]).sum(axis=1)).sum())
-            k_wall = 0.5 * wall_mass * v_wall * model.wall[gp.W_V_TOP]
+            k_wall = 0.5 * wall_mass * v_wall * model.wall[W_V_TOP]
             energy.append(k + k_wall + u + e_fluid + load * area * y)
             height.append(y)
             forcing.append(terms["work_fluid_forcing"])
@@ -415,11 +415,11 @@ def held_pressure_alpha(layer, normal_stress: float, modulus: float, grain_force
     nf = model.state.n_free
     f = model.ext[:nf, 1]
     y = model.state.position[:nf, 1]
-    yb, yt = float(model.wall[gp.W_Y_BOTTOM]), float(model.wall[gp.W_Y_TOP])
+    yb, yt = float(model.wall[W_Y_BOTTOM]), float(model.wall[W_Y_TOP])
     height = yt - yb
     pa = pressure * model.box.area
-    f_top = float(model.wall[gp.W_FLUID_TOP])
-    f_bottom = float(model.wall[gp.W_FLUID_BOTTOM])
+    f_top = float(model.wall[W_FLUID_TOP])
+    f_bottom = float(model.wall[W_FLUID_BOTTOM])
     up, down = f > 0.0, f < 0.0
     centroid_b = float((f[down] * (y[down] - yb)).sum() / f[down].sum()) if down.any() else 0.0
     centroid_t = float((f[up] * (yt - y[up])).sum() / f[up].sum()) if up.any() else 0.0

@@ -19,9 +19,9 @@ along x instead (its vertical motion stays the force balance under σ_n of
 A is the top wall's area L_x h, M its mass and F_fluid the pore fluid's x-traction on the
 wall's grains (with ``fluid.grain_force = "adjoint"``; the central force gives the walls
 none). The compiled law `shear_velocity` is called by the walls' update of every driver
-(:func:`poregrain.grains.engine.move_walls`); the wall's time, x velocity, load point,
-driving force and fluid x-traction are slots of the wall state
-(:mod:`poregrain.grains.parameters`), checkpointed with it.
+(:func:`poregrain.walls.motion.move_walls`); the wall's time, x velocity, load point,
+driving force and fluid x-traction are slots of the wall state (:mod:`poregrain.state`),
+checkpointed with it.
 """
 
 from __future__ import annotations
@@ -45,15 +45,9 @@ from poregrain.grains.parameters import (
     R_V_SHEAR,
     R_WALL_AREA,
     R_WALL_MASS,
-    W_DRIVE,
-    W_FLUID_X_TOP,
-    W_FX_TOP,
-    W_LOAD_POINT,
-    W_TIME,
-    W_TRAVEL,
-    W_V_X,
 )
 from poregrain.parameters import parameter, validate_parameters
+from poregrain.state import W_DRIVE, W_FLUID_X_TOP, W_FX_TOP, W_LOAD_POINT, W_TIME, W_TRAVEL, W_V_X
 
 #: kind → code of the kernels
 KINDS = {"velocity": 0, "velocity_steps": 1, "spring_slider": 2, "stress": 3, "cyclic": 4}

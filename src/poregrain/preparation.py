@@ -1,5 +1,10 @@
 """Preparing a layer: loose packing → compaction under σ_n until porosity settles.
 
+The preparation sits above the model (it builds :class:`~poregrain.model.Model` objects to
+compact a packing): it imports the model, the grains and the walls, and none of them imports
+it (docs/architecture.md, "Layers"). σ_n is the walls' (``walls.normal_stress`` of the
+:class:`~poregrain.walls.shear_walls.ShearWalls` the run shears with), given once.
+
 Section 5 of the paper: "Each simulation is initiated by compacting a system of loosely
 packed grains under some normal stress, σ_n, until the porosity equilibrates." The paper
 does not say how; we:
@@ -39,12 +44,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..state import Box, GrainState
-from ..walls.shear_walls import ShearWalls
-from .hertz_mindlin import HertzMindlin
-from .packing import layer_porosity, loose_packing
+from .checks import require, require_choice
+from .errors import ConfigError
+from .grains.hertz_mindlin import HertzMindlin
+from .grains.packing import layer_porosity, loose_packing
+from .model import Model
+from .state import W_Y_TOP, Box, GrainState
+from .walls.shear_walls import ShearWalls
 
-#: 2 (2026-12-20): masses and the layer thickness through the C library's pow
+#: 2: masses and the layer thickness through the C library's pow
 #: (:mod:`poregrain.libm`), so that a seed prepares the same layer on every CPU; layers
 #: cached by version 1 on AVX-512 machines differ and are prepared again.
 PREPARATION_VERSION = 2
@@ -106,16 +114,11 @@ def _read_cache(path: Path, density: float) -> tuple[GrainState, Box, dict] | No
                 int(blocks[2]),
                 density,
             )
-            if "pair_i" in data.files:  # (cache files before 2026-12-16 lack the springs)
-                state.contacts = {
-                    "pair_i": data["pair_i"],
-                    "pair_j": data["pair_j"],
-                    "pair_spring": data["pair_spring"],
-                }
+            state.contacts = {k: data[k] for k in ("pair_i", "pair_j", "pair_spring")}
             b = data["box"]
             box = Box(float(b[0]), float(b[1]), float(b[2]), float(b[3]))
             report = json.loads(str(data["report"]))
-    except Exception:  # truncated or foreign file: prepare the layer again
+    except Exception:  # truncated or foreign file (no springs, say): prepare the layer again
         return None
     report["cache"] = str(path)
     report["from_cache"] = True
@@ -149,7 +152,7 @@ def compact(
     state: GrainState,
     box: Box,
     contact: HertzMindlin,
-    normal_stress: float,
+    walls: ShearWalls,
     friction: float = 0.0,
     drag: float = 2e4,
     max_speed: float = 4.0,
@@ -158,14 +161,12 @@ def compact(
     chunk: int = 2000,
     progress: Callable[[int, dict], None] | None = None,
 ) -> dict:
-    """Compact ``state`` in place under ``normal_stress`` [Pa]; returns a report dict."""
-    from ..model import Model
-
-    walls = ShearWalls(
-        normal_stress=normal_stress,
-        shear_velocity=0.0,
-        top="compact",
-        max_compaction_speed=max_speed,
+    """Compact ``state`` in place under the σ_n of ``walls`` (``walls.normal_stress`` [Pa],
+    the walls otherwise at rest, their top in the ``"compact"`` mode capped at ``max_speed``
+    [m/s]); returns a report dict."""
+    normal_stress = walls.normal_stress
+    walls = replace(
+        walls, shear_velocity=0.0, wall_mass=None, top="compact", max_compaction_speed=max_speed
     )
     model = Model(state, box, replace(contact, friction=friction), walls, drag=drag)
     dt = model.stable_dt()
@@ -197,7 +198,7 @@ def compact(
     # the springs that hold a frictional packing, for a run that starts from them
     pairs = model.pairs.get_state()
     state.contacts = {k: pairs[k] for k in ("pair_i", "pair_j", "pair_spring")}
-    box.y_top = float(model.wall[1])
+    box.y_top = float(model.wall[W_Y_TOP])
     return {
         "steps": steps,
         "dt": dt,
@@ -209,8 +210,6 @@ def compact(
 
 def _touching(state: GrainState, box: Box, contact: HertzMindlin) -> tuple[np.ndarray, np.ndarray]:
     """(pairs (M, 2), normal force (M,) [N]) of the touching pairs of a layer at rest."""
-    from ..model import Model
-
     pairs, fn, _ = Model(state, box, contact, ShearWalls(shear_velocity=0.0)).contact_forces()
     return pairs, fn
 
@@ -310,7 +309,7 @@ def prepare_layer(
     columns: int = 24,
     rows: int = 36,
     diameter: float = 1e-3,
-    normal_stress: float = 2.4e6,
+    walls: ShearWalls | None = None,
     contact: HertzMindlin | None = None,
     seed: int = 1,
     preparation: str = "dense",
@@ -328,7 +327,9 @@ def prepare_layer(
         columns: grains per wall (layer width ≈ ``columns`` diameters).
         rows: free grains = ``columns × rows`` (before the loose variant removes some).
         diameter: mean grain diameter d [m].
-        normal_stress: σ_n of the compaction [Pa].
+        walls: the walls the layer is sheared with (default ``ShearWalls()``): the
+            compaction is under their σ_n, ``walls.normal_stress`` [Pa] (validated once, by
+            ``ShearWalls``); their other settings do not shape the packing.
         contact: grain material (friction of the compaction is ``friction``).
         seed: RNG seed of the packing.
         preparation: ``"dense"`` or ``"loose"`` (free grains removed after compaction).
@@ -348,11 +349,23 @@ def prepare_layer(
 
     Raises:
         ConfigError: (naming ``layer.rows``) when the compaction has not settled within its
-            step limit (:func:`compact`'s ``max_steps``); nothing is cached then.
-    """
-    from ..checks import require, require_choice
-    from ..errors import ConfigError
+            step limit (:func:`compact`'s ``max_steps``); nothing is cached then; (naming
+            ``walls``) when ``walls`` is not a ``ShearWalls``.
 
+    Example:
+        >>> from poregrain import ShearWalls
+        >>> state, box, report = prepare_layer(12, 12, walls=ShearWalls(normal_stress=2.4e6),
+        ...                                    seed=3)  # doctest: +SKIP
+    """
+    walls = ShearWalls() if walls is None else walls
+    if not isinstance(walls, ShearWalls):
+        raise ConfigError(
+            f"prepare_layer: walls = {walls!r} is not a ShearWalls; the compaction's sigma_n "
+            "is the walls' own, e.g. walls=ShearWalls(normal_stress=2.4e6)",
+            "walls",
+            walls,
+        )
+    normal_stress = walls.normal_stress
     contact = contact or HertzMindlin()
     require("layer.columns", columns, isinstance(columns, int) and columns >= 3, "an int >= 3")
     require("layer.rows", rows, isinstance(rows, int) and rows >= 1, "an int >= 1")
@@ -374,13 +387,11 @@ def prepare_layer(
     # concurrent preparers of one layer: the first computes it, the others wait and read
     with _cache_lock(path) if use_cache else contextlib.nullcontext():
         cached = _read_cache(path, contact.density) if use_cache else None
-        if cached is not None and cached[0].contacts is None:
-            cached = None  # an older cache file without the springs: prepare it again
         if cached is not None:
             state, box, report = cached
         else:
             state, box = loose_packing(columns, rows, diameter, seed, contact.density)
-            report = compact(state, box, contact, normal_stress, friction, progress=progress)
+            report = compact(state, box, contact, walls, friction, progress=progress)
             if not report["settled"]:
                 raise ConfigError(
                     f"the {columns}x{rows} layer did not settle under sigma_n = "
