@@ -270,5 +270,5 @@ class CoupledFluid:
 
     def set_state(self, state: dict) -> None:
         self.field.set_state(state)  # (its iparams carry the sub-steps in use)
-        dt = float(state.get("auto_dt", np.nan))
+        dt = float(state["auto_dt"])
         self._auto_dt = None if not np.isfinite(dt) else dt

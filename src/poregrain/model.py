@@ -550,15 +550,22 @@ class Model:
         return out
 
     def set_state(self, state: dict) -> None:
+        """Continue from `get_state` (today's layout: a checkpoint written by an older
+        version is upgraded as it is read, :mod:`poregrain.write.upgrade`)."""
         s = self.state
         if state["position"].shape != s.position.shape:
             raise ValueError(f"checkpoint has {state['position'].shape[0]} grains, model has {s.n}")
+        wall = np.asarray(state["wall"])
+        if wall.shape != self.wall.shape:
+            raise ValueError(
+                f"the state's wall has {wall.size} slots, this version's {self.wall.size}: a "
+                "state of an older layout (read it with poregrain.write.checkpoint."
+                "read_checkpoint, which upgrades it)"
+            )
         s.position[:] = state["position"]
         s.velocity[:] = state["velocity"]
         s.omega[:] = state["omega"]
-        wall = np.asarray(state["wall"])
-        self.wall[:] = 0.0
-        self.wall[: wall.size] = wall  # (older states lack the loading's, x-traction's slots)
+        self.wall[:] = wall
         self.disp[:] = state["disp"]
         self.ext[:] = state["ext"]
         self.box.y_top = float(state["box"][2])

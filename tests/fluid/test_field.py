@@ -5,7 +5,6 @@ import pytest
 from fluid_lattice import compacted, make_lattice
 
 from poregrain.fluid import Drained, FluidField, PoreFluid, Undrained, prescribed_motion
-from poregrain.state import N_WALL, W_FLUID_X_TOP, W_V_X
 
 BETA = 4.5e-10
 
@@ -253,130 +252,39 @@ def test_fluid_step_callable_from_compiled_loop_and_packing():
     assert f.clock[K.C_N_SOLVES] == 5
 
 
-def test_state_is_named_and_old_checkpoint_layout_is_converted():
-    """The fluid's state by name (FluidState: views of the same arrays the kernels use),
-    checkpoints keep state only (no solve scratch), and a state in the layout written
-    before 2026-12-16 (one ``work`` array: the clock, then the node blocks) restores to the
-    same continuation."""
+def test_every_packed_slot_is_set():
+    """`pack_parameters` is the one path from `PoreFluid` to the kernels: every ``IP_*`` and
+    ``RP_*`` slot is set (they start as -1 and NaN), for a fluid with every option on."""
+    import reference_kernels as K
+
+    from poregrain.fluid import PartiallyDrained, pack_parameters
+
+    side = PartiallyDrained(permeability=1e-12, thickness=1e-3, pressure=2.0)
+    fluid = PoreFluid(permeability_floor=1e-14, permeability_cap=1e-9, bottom=side, top=side,
+                      cavitation_pressure=-1e6, grain_force="adjoint")  # fmt: skip
+    ip, rp = pack_parameters(fluid, 5, 6)
+    assert ip.shape == (K.N_IPARAMS,) and rp.shape == (K.N_RPARAMS,)
+    assert (ip >= 0).all() and np.isfinite(rp).all()
+    slots = sorted(v for k, v in vars(K).items() if k.startswith("RP_") and isinstance(v, int))
+    assert slots == list(range(K.N_RPARAMS))  # named, distinct, and all of them packed
+    assert rp[K.RP_CAVITATION] == -1e6 and rp[K.RP_K_CAP] == 1e-9
+    assert np.isnan(pack_parameters(PoreFluid(), 5, 6)[1][K.RP_CAVITATION])  # None: off
+
+
+def test_state_is_named_and_checkpoints_keep_state_only():
+    """The fluid's state by name (FluidState: views of the same arrays the kernels use), and
+    checkpoints keep state only (no solve scratch). Older layouts: tests/test_upgrade.py."""
     import reference_kernels as K
 
     import poregrain as pg
 
     state, box, _ = pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
     fluid = pg.PoreFluid(permeability_prefactor=4.6e-13, top=pg.Undrained(), substeps=3)
-
-    def model():
-        return pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
-                        fluid=fluid)  # fmt: skip
-
-    m = model()
-    dt = m.stable_dt()
-    m.advance(301, dt)
+    m = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid)
+    m.advance(301, m.stable_dt())
     f = m.fluid.field
     assert f.state.pressure is f.pressure and f.state.clock is f.clock
     assert np.shares_memory(f.state.gradient, f.work)
     saved = m.get_state()
     blocks = saved["fluid_blocks"]
     assert "fluid_work" not in saved and blocks.shape == (len(K.STATE_BLOCKS), f.nx * f.ny)
-    old = {k: v for k, v in saved.items() if k not in ("fluid_clock", "fluid_blocks")}
-    work = np.zeros(K.N_CLOCK + f.work.size)
-    n = f.nx * f.ny
-    work[: K.N_CLOCK] = saved["fluid_clock"]
-    for row, b in enumerate((K.B_GX, K.B_GY, K.B_SOLID)):  # the old layout: 9 node blocks
-        work[K.N_CLOCK + b * n : K.N_CLOCK + (b + 1) * n] = saved["fluid_blocks"][row]
-    old["fluid_work"] = work
-    results = []
-    for st in (saved, old):
-        r = model()
-        r.set_state(st)
-        r.advance(200, dt)
-        results.append(r.get_state())
-    for key in ("position", "velocity", "fluid_pressure", "fluid_clock", "ext"):
-        assert np.array_equal(results[0][key], results[1][key]), key
-
-
-def test_state_written_before_the_adjoint_force_restores_as_central():
-    """A checkpoint written before ``fluid.grain_force`` (10 iparams) restores, and its
-    continuation is that of the central force."""
-    import reference_kernels as K
-
-    import poregrain as pg
-
-    state, box, _ = pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
-    fluid = pg.PoreFluid(permeability_prefactor=4.6e-13)
-    m = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid)
-    dt = m.stable_dt()
-    m.advance(100, dt)
-    saved = m.get_state()
-    assert saved["fluid_iparams"].size == K.N_IPARAMS
-    old = dict(saved, fluid_iparams=saved["fluid_iparams"][: K.IP_COUPLING])
-    results = []
-    for st in (saved, old):
-        r = pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76), fluid=fluid)
-        r.set_state(st)
-        assert r.fluid.field.iparams[K.IP_COUPLING] == K.COUPLING_CENTRAL
-        r.advance(100, dt)
-        results.append(r.get_state())
-    for key in ("position", "velocity", "fluid_pressure"):
-        assert np.array_equal(results[0][key], results[1][key]), key
-
-
-@pytest.mark.parametrize("grain_force", ["adjoint", "central"])
-def test_checkpoint_written_before_the_wall_x_traction_resumes(tmp_path, grain_force):
-    """A checkpoint file written before the walls' x-traction slots (a 14-slot wall state, a
-    17-slot fluid clock) resumes. Its continuation is the one the code of that time ran:
-    until the next solve the walls' x-traction is 0 (the old state has none), after it the
-    traction is the same as in the continuation of the full state.
-
-    Under constant V_sh (the loading imposes the wall's x motion, so the traction does not
-    move it) both continuations are therefore bit for bit the same trajectory, and after
-    the first step the traction slots agree (adjoint: nonzero, both walls undrained;
-    central: 0). Under a spring-slider the adjoint force's traction moves the wall, so the
-    old state's first step differs by the missing impulse, Δv_x = F_x Δt / M (to 1e-9 of
-    it: the same contact and spring forces, the same arithmetic but one term); the central
-    force's continuation is again bit for bit."""
-    import poregrain as pg
-    from poregrain.write.checkpoint import read_checkpoint, write_checkpoint
-
-    state, box, _ = pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
-    fluid = pg.PoreFluid(permeability_prefactor=4.6e-13, grain_force=grain_force,
-                         bottom=pg.Undrained(), top=pg.Undrained())  # fmt: skip
-
-    def model(loading=None):
-        return pg.Model(state.copy(), box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
-                        fluid=fluid, loading=loading)  # fmt: skip
-
-    spring = pg.Loading("spring_slider", stiffness=1e11, load_velocity=0.76)
-    for loading in (None, spring):
-        m = model(loading)
-        dt = m.stable_dt()
-        m.advance(300, dt)
-        saved = m.get_state()
-        assert saved["wall"].size == N_WALL == 16 and saved["fluid_clock"].size == 21
-        old = dict(saved, wall=saved["wall"][:14], fluid_clock=saved["fluid_clock"][:17])
-        payload = {"format_version": 1, "model": old, "clock": {"iteration": 300},
-                   "simulation": {}, "operations": {}}  # fmt: skip
-        old = read_checkpoint(write_checkpoint(tmp_path / str(loading), payload))["model"]
-        runs = []
-        for st in (saved, old):
-            r = model(loading)
-            r.set_state(st)
-            runs.append(r)
-        full, resumed = runs
-        assert resumed.wall[W_FLUID_X_TOP] == 0.0 and resumed.wall.size == 16
-        traction = full.wall[W_FLUID_X_TOP]
-        assert (traction != 0.0) == (grain_force == "adjoint")
-        v_full, v_old = (float(r.wall[W_V_X]) for r in runs)
-        for r in runs:
-            r.advance(1, dt)
-        if loading is None or grain_force == "central":
-            assert resumed.wall[W_FLUID_X_TOP] == full.wall[W_FLUID_X_TOP]
-            for r in runs:
-                r.advance(99, dt)
-            for key in ("position", "velocity", "fluid_pressure", "wall", "fluid_clock"):
-                a, b = full.get_state()[key], resumed.get_state()[key]
-                assert np.array_equal(a, b), key
-        else:
-            impulse = traction * dt / full.top_wall_mass
-            dv = (full.wall[W_V_X] - v_full) - (resumed.wall[W_V_X] - v_old)
-            assert dv == pytest.approx(impulse, rel=1e-9)

@@ -396,23 +396,8 @@ class FluidField:
 
     def set_state(self, state: dict):
         """Restore from `get_state` (in place: arrays handed out by `arrays` stay valid).
-        Also reads states written before 2026-12-16, whose ``work`` array held the clock
-        (its first `N_CLOCK` entries) before the node blocks."""
-        state = dict(state)
-        if "clock" not in state and "work" in state:  # the old layout: convert
-            old = np.asarray(state["work"])
-            n = self.nx * self.ny
-            state["clock"] = old[: K.N_CLOCK]
-            old_blocks = (K.B_GX, K.B_GY, K.B_SOLID)  # (no vapour then)
-            state["blocks"] = np.stack(
-                [old[K.N_CLOCK + k * n : K.N_CLOCK + (k + 1) * n] for k in old_blocks]
-            )
-        ip = np.asarray(state["iparams"])
-        if ip.size < K.N_IPARAMS:  # (written before the adjoint force: the central force)
-            state["iparams"] = np.concatenate([ip, np.zeros(K.N_IPARAMS - ip.size, ip.dtype)])
-        clock = np.asarray(state["clock"])
-        if clock.size < K.N_CLOCK:  # (written before the audit's slots: audit off)
-            state["clock"] = np.concatenate([clock, np.zeros(K.N_CLOCK - clock.size)])
+        Today's layout only: a checkpoint written by an older version is upgraded as it is
+        read (:mod:`poregrain.write.upgrade`)."""
         for name, arr in (
             ("pressure", self.pressure),
             ("porosity", self.porosity),
@@ -426,18 +411,12 @@ class FluidField:
             arr[...] = src
         blocks = np.asarray(state["blocks"])
         n = self.nx * self.ny
-        if blocks.ndim == 2 and blocks.shape[0] < len(K.STATE_BLOCKS):  # (before the vapour)
-            blocks = np.vstack([blocks, np.zeros((len(K.STATE_BLOCKS) - blocks.shape[0], n))])
         if blocks.shape != (len(K.STATE_BLOCKS), n):
             raise ValueError(f"FluidField.set_state: blocks shape {blocks.shape}")
         for row, k in enumerate(K.STATE_BLOCKS):
             self.work[k * n : (k + 1) * n] = blocks[row]
-        if "reference" in state:  # (absent in states written before sub-stepping used it)
-            self.reference = np.array(state["reference"], dtype=np.float64, order="C")
-        if "held" in state:  # (absent in states written before the forces were extrapolated)
-            self.held = np.array(state["held"], dtype=np.float64, order="C")
-        else:
-            self.held = np.zeros((2, len(self.reference), 2))
+        self.reference = np.array(state["reference"], dtype=np.float64, order="C")
+        self.held = np.array(state["held"], dtype=np.float64, order="C")
         self.y_bottom = float(state["y_bottom"])
         self.y_top = float(state["y_top"])
 

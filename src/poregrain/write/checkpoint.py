@@ -50,6 +50,7 @@ import numpy as np
 
 from poregrain.errors import CheckpointError, ConfigError, StorageError
 from poregrain.schedules import ScheduleLike, SpecifiedTimes, as_schedule
+from poregrain.write.upgrade import upgrade_model_state
 
 __all__ = [
     "FORMAT_VERSION",
@@ -237,7 +238,8 @@ def read_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read and validate one checkpoint file.
 
     Returns:
-        The payload dict (arrays as numpy arrays).
+        The payload dict (arrays as numpy arrays); a model state written by an older
+        version in today's layout (:func:`poregrain.write.upgrade.upgrade_model_state`).
 
     Raises:
         CheckpointError: if the file is missing, truncated or unreadable, fails its SHA-256
@@ -288,6 +290,7 @@ def read_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
             f"versions <= {FORMAT_VERSION}",
             path,
         )
+    payload["model"] = upgrade_model_state(payload["model"])  # older layouts: today's
     return payload
 
 
