@@ -65,7 +65,7 @@ def test_a_layer_that_does_not_settle_is_refused_and_not_cached(tmp_path, monkey
     low σ_n: 24x140 at 2.4 MPa is still at porosity 0.23 after 2e6 steps) is an error, not
     a layer; here the limit is lowered to a few chunks of a small layer."""
     from poregrain.errors import ConfigError
-    from poregrain.grains import preparation
+    from poregrain import preparation
 
     real = preparation.compact
     monkeypatch.setattr(
