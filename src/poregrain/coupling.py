@@ -15,20 +15,13 @@ from dataclasses import asdict
 
 import numpy as np
 
+from . import state as st
 from .fluid import layout as fl
 from .fluid.field import FluidField
 from .fluid.pore_fluid import AUTO_SUBSTEPS_PHASE, auto_substeps, fluid_frequency
 from .fluid.pressure import wall_forces
 from .fluid.step import refresh_gradient, wall_traction_forces
 from .fluid.transfer import grain_fluid_force
-from .state import (
-    W_FLUID_BOTTOM,
-    W_FLUID_TOP,
-    W_FLUID_X_BOTTOM,
-    W_FLUID_X_TOP,
-    W_Y_BOTTOM,
-    W_Y_TOP,
-)
 
 
 class CoupledFluid:
@@ -54,8 +47,8 @@ class CoupledFluid:
             s.radius,
             s.n_free,
             s.n_bottom,
-            model.wall[W_Y_BOTTOM],
-            model.wall[W_Y_TOP],
+            model.wall[st.W_Y_BOTTOM],
+            model.wall[st.W_Y_TOP],
             model.box.thickness,
         )
         self._refresh_forces(model)  # held until the first solve (sub-steps)
@@ -72,7 +65,7 @@ class CoupledFluid:
         nf = s.n_free
         density = float(np.mean(1.0 / (s.inv_mass[:nf] * s.volume[:nf]))) if nf else 0.0
         f = self.field
-        spacing = min(f.dx, f.dy(float(model.wall[W_Y_BOTTOM]), float(model.wall[W_Y_TOP])))
+        spacing = min(f.dx, f.dy(float(model.wall[st.W_Y_BOTTOM]), float(model.wall[st.W_Y_TOP])))
         return density, spacing
 
     def resolve_substeps(self, model, dt: float) -> int:
@@ -155,8 +148,8 @@ class CoupledFluid:
 
     def after_chunk(self, model) -> None:
         """After a chunk: the grid follows the walls."""
-        self.field.y_bottom = float(model.wall[W_Y_BOTTOM])
-        self.field.y_top = float(model.wall[W_Y_TOP])
+        self.field.y_bottom = float(model.wall[st.W_Y_BOTTOM])
+        self.field.y_top = float(model.wall[st.W_Y_TOP])
 
     # ------------------------------------------------------------ imposed pressure
     def set_uniform_pressure(self, model, pressure: float, hold: bool = True) -> None:
@@ -170,13 +163,13 @@ class CoupledFluid:
         fluid step, which would also advance Φ_prev)."""
         s = model.state
         f = self.field
-        y0, y1 = float(model.wall[W_Y_BOTTOM]), float(model.wall[W_Y_TOP])
+        y0, y1 = float(model.wall[st.W_Y_BOTTOM]), float(model.wall[st.W_Y_TOP])
         refresh_gradient(f.pressure, f.work, f.iparams, f.Lx, y0, y1, model.box.thickness)
         model.ext[:] = 0.0
-        model.wall[W_FLUID_TOP] = 0.0
-        model.wall[W_FLUID_BOTTOM] = 0.0
-        model.wall[W_FLUID_X_TOP] = 0.0
-        model.wall[W_FLUID_X_BOTTOM] = 0.0
+        model.wall[st.W_FLUID_TOP] = 0.0
+        model.wall[st.W_FLUID_BOTTOM] = 0.0
+        model.wall[st.W_FLUID_X_TOP] = 0.0
+        model.wall[st.W_FLUID_X_BOTTOM] = 0.0
         f.clock[fl.C_FORCE_BOTTOM : fl.C_RATE_TOP + 1] = 0.0
         f.clock[fl.C_FORCE_X_BOTTOM : fl.C_RATE_X_TOP + 1] = 0.0
         if f.iparams[fl.IP_MODE] == fl.MODE_COUPLED:
@@ -188,14 +181,14 @@ class CoupledFluid:
             uy = fl._velocity_blocks(f.work, f.nx, f.ny)[1]
             fb, ft = wall_forces(f.pressure, gy.reshape(-1), uy, f.Lx, model.box.thickness,
                                  adjoint)  # fmt: skip
-            model.wall[W_FLUID_TOP] = ft
-            model.wall[W_FLUID_BOTTOM] = fb
+            model.wall[st.W_FLUID_TOP] = ft
+            model.wall[st.W_FLUID_BOTTOM] = fb
             f.clock[fl.C_FORCE_BOTTOM] = fb
             f.clock[fl.C_FORCE_TOP] = ft
             if adjoint:  # the x-traction on the wall grains (face sums of the last deposit)
                 fxb, fxt = wall_traction_forces(gx.reshape(-1), f.work, f.nx, f.ny)
-                model.wall[W_FLUID_X_TOP] = fxt
-                model.wall[W_FLUID_X_BOTTOM] = fxb
+                model.wall[st.W_FLUID_X_TOP] = fxt
+                model.wall[st.W_FLUID_X_BOTTOM] = fxb
                 f.clock[fl.C_FORCE_X_BOTTOM] = fxb
                 f.clock[fl.C_FORCE_X_TOP] = fxt
         f.held[0] = model.ext  # the line of the extrapolation starts here, flat
@@ -222,7 +215,7 @@ class CoupledFluid:
             "pressure": f.pressure.copy(),
             "porosity_field": f.porosity.copy(),
             "grid_x": f.grid_x(),
-            "grid_y": f.grid_y(model.wall[W_Y_BOTTOM], model.wall[W_Y_TOP]),
+            "grid_y": f.grid_y(model.wall[st.W_Y_BOTTOM], model.wall[st.W_Y_TOP]),
         }
 
     def check(self, model) -> None:

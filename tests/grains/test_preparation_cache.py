@@ -64,8 +64,8 @@ def test_a_layer_that_does_not_settle_is_refused_and_not_cached(tmp_path, monkey
     """A compaction that stops at its step limit before the layer settled (a tall layer at
     low σ_n: 24x140 at 2.4 MPa is still at porosity 0.23 after 2e6 steps) is an error, not
     a layer; here the limit is lowered to a few chunks of a small layer."""
-    from poregrain.errors import ConfigError
     from poregrain import preparation
+    from poregrain.errors import ConfigError
 
     real = preparation.compact
     monkeypatch.setattr(
