@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 import poregrain as pg
-from poregrain.grains import parameters as gp
+from poregrain import state as st
 from threads import advance_with_threads, needs_threads
 
 
 @pytest.fixture(scope="module")
 def layer36(tmp_path_factory):
     """The 24×36 layer compacted at 2.4 MPa (cached)."""
-    return pg.prepare_layer(24, 36, normal_stress=2.4e6, seed=1)
+    return pg.prepare_layer(24, 36, walls=pg.ShearWalls(2.4e6), seed=1)
 
 
 @pytest.mark.parametrize("pressure", [0.5e6, 1.2e6])
@@ -66,8 +66,8 @@ def _prescribed(layer36, grain_force: str, steps: int = 2000):
 def test_prescribed_mode_gives_no_force_back(layer36, grain_force):
     """One-way coupling: no fluid force on grains nor walls (y, and the adjoint's x)."""
     model = _prescribed(layer36, grain_force)
-    assert np.all(model.ext == 0.0) and model.wall[gp.W_FLUID_TOP] == 0.0
-    assert model.wall[gp.W_FLUID_X_TOP] == 0.0 and model.wall[gp.W_FLUID_X_BOTTOM] == 0.0
+    assert np.all(model.ext == 0.0) and model.wall[st.W_FLUID_TOP] == 0.0
+    assert model.wall[st.W_FLUID_X_TOP] == 0.0 and model.wall[st.W_FLUID_X_BOTTOM] == 0.0
     d = model.diagnostics()
     assert max(abs(d["pressure_max"]), abs(d["pressure_min"])) > 0.0  # the fluid responds
 
@@ -145,7 +145,7 @@ def test_coupled_team_kernel_follows_the_serial_step(layer36, substeps, grain_fo
     assert np.abs(team.ext - serial.ext).max() < 1e-6 * np.abs(serial.ext).max()
     assert abs(team.wall[8] - serial.wall[8]) < 1e-6 * abs(serial.wall[8])
     # the adjoint force's x-traction on the (undrained) top wall; none with the central force
-    fx_serial, fx_team = serial.wall[gp.W_FLUID_X_TOP], team.wall[gp.W_FLUID_X_TOP]
+    fx_serial, fx_team = serial.wall[st.W_FLUID_X_TOP], team.wall[st.W_FLUID_X_TOP]
     assert (fx_serial != 0.0) == (grain_force == "adjoint")
     assert abs(fx_team - fx_serial) <= 1e-6 * abs(fx_serial)
     assert team.fluid.field.clock[0] == serial.fluid.field.clock[0]  # the sub-step clock

@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from poregrain.grains.preparation import prepare_layer
+from poregrain.preparation import prepare_layer
+from poregrain.walls import ShearWalls
 
-LAYER = {"columns": 4, "rows": 3, "normal_stress": 2.4e6, "seed": 5}
+LAYER = {"columns": 4, "rows": 3, "walls": ShearWalls(normal_stress=2.4e6), "seed": 5}
 
 
 def _prepare(cache: str, barrier, out: str) -> None:
@@ -63,8 +64,8 @@ def test_a_layer_that_does_not_settle_is_refused_and_not_cached(tmp_path, monkey
     """A compaction that stops at its step limit before the layer settled (a tall layer at
     low σ_n: 24x140 at 2.4 MPa is still at porosity 0.23 after 2e6 steps) is an error, not
     a layer; here the limit is lowered to a few chunks of a small layer."""
+    from poregrain import preparation
     from poregrain.errors import ConfigError
-    from poregrain.grains import preparation
 
     real = preparation.compact
     monkeypatch.setattr(

@@ -26,9 +26,9 @@ import numpy as np
 from ..errors import InstabilityError
 from ..fluid import PoreFluid, Undrained
 from ..fluid.field import FluidField
-from ..grains import parameters as gp
 from ..grains.hertz_mindlin import HertzMindlin
 from ..model import Model
+from ..state import W_FLUID_TOP, W_V_TOP, W_Y_BOTTOM, W_Y_TOP
 from ..walls.shear_walls import ShearWalls
 from .effective_stress import force_balance
 
@@ -38,7 +38,7 @@ NO_FLOW_PREFACTOR = 1e-25
 
 
 def _height(model: Model) -> float:
-    return float(model.wall[gp.W_Y_TOP] - model.wall[gp.W_Y_BOTTOM])
+    return float(model.wall[W_Y_TOP] - model.wall[W_Y_BOTTOM])
 
 
 def _settled_mean(model: Model, dt: float, steps: int, chunk: int, what) -> float:
@@ -175,7 +175,7 @@ def oscillation_energy(
     sigma = float(normal_stress)
     settle_model = Model(state.copy(), box, HertzMindlin(friction=0.0), ShearWalls(sigma, 0.0))
     settle_model.advance(settle, settle_model.stable_dt())
-    settled_box = replace(box, y_top=float(settle_model.wall[gp.W_Y_TOP]))
+    settled_box = replace(box, y_top=float(settle_model.wall[W_Y_TOP]))
     fluid = PoreFluid(bottom=Undrained(), top=Undrained(), grain_force=grain_force,
                       permeability_prefactor=permeability_prefactor)  # fmt: skip
     load = (1.0 + step) * sigma
@@ -195,23 +195,23 @@ def oscillation_energy(
     def one_step():
         nonlocal grains_term, wall_term
         force = model.ext[:nf].copy()
-        f_wall = model.wall[gp.W_FLUID_TOP]
+        f_wall = model.wall[W_FLUID_TOP]
         v0 = s.velocity[:nf].copy()
         model.advance(1, dt)
         grains_term += -0.5 * float((force * (s.velocity[:nf] - v0)).sum()) * dt
-        wall_term += (model.wall[gp.W_FLUID_TOP] - f_wall) * model.wall[gp.W_V_TOP] * dt
+        wall_term += (model.wall[W_FLUID_TOP] - f_wall) * model.wall[W_V_TOP] * dt
         return v0
 
     try:
         for _ in range(steps // every):
             u = model.elastic_energy()
             e_fluid = model.fluid.field.stored_energy(h)
-            y = float(model.wall[gp.W_Y_TOP])
-            v_wall = model.wall[gp.W_V_TOP]
+            y = float(model.wall[W_Y_TOP])
+            v_wall = model.wall[W_V_TOP]
             terms = model.energy_terms()
             v0 = one_step()
             k = 0.5 * float((s.mass[:nf] * (v0 * s.velocity[:nf]).sum(axis=1)).sum())
-            k_wall = 0.5 * wall_mass * v_wall * model.wall[gp.W_V_TOP]
+            k_wall = 0.5 * wall_mass * v_wall * model.wall[W_V_TOP]
             energy.append(k + k_wall + u + e_fluid + load * area * y)
             height.append(y)
             forcing.append(terms["work_fluid_forcing"])
