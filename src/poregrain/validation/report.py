@@ -87,9 +87,11 @@ def figure(result: dict, path: Path) -> Path:
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
         key = "strain_gauge" if result["measure"] == "gauge" else "strain_walls"
         dry, wet = result["dry"], result["wet"]
+        ref = result["fits"][key].get("alpha_ref", 1.0)  # α_F for the walls, 1 for the gauge
         for ax, xk in zip(axes, ("step", "effective")):
             xd = [p["step"] / 1e6 for p in dry]
-            xw = [(p["step"] - (p["pressure"] if xk == "effective" else 0.0)) / 1e6 for p in wet]
+            xw = [(p["step"] - (ref * p["pressure"] if xk == "effective" else 0.0)) / 1e6
+                  for p in wet]  # fmt: skip
             ax.plot(xd, [p[key] * 1e3 for p in dry], "kx", ms=8, label="dry")
             ax.plot(xw, [p[key] * 1e3 for p in wet], "o", mfc="none", color="C0", label="wet")
             f = result["fits"][key]["dry"]
@@ -100,7 +102,11 @@ def figure(result: dict, path: Path) -> Path:
         fits = result["fits"][key]
         axes[0].set_xlabel("Δσ_n [MPa]")
         axes[0].set_title(f"(a) wet R² = {fits['wet_vs_step']['r2']:.2f}")
-        axes[1].set_xlabel("Δσ_n − P [MPa]")
+        axes[1].set_xlabel(
+            "Δσ_n − P [MPa]"
+            if ref == 1.0
+            else f"Δσ_n − α_F P [MPa] (force balance α_F = {ref:.3f})"
+        )
         axes[1].set_title(f"(b) α = {fits['alpha']:.3f}, slope wet/dry = {fits['slope_ratio']:.3f}")
     elif name == "sedimentation":
         fig, ax = plt.subplots(figsize=(5, 4))
