@@ -61,3 +61,17 @@ def test_presets_lists_table1(capsys):
     text = capsys.readouterr().out
     for name in ("demo", "D1", "D12", "U13", "U14"):
         assert name in text
+
+
+@pytest.mark.parametrize("override", ["fluid.viscosity=2e-62", "fluid.permeability_prefactor=385"])
+def test_a_division_by_zero_in_the_step_is_an_instability(tmp_path, capsys, override):
+    """Found by the CLI fuzz: parameters far outside their range once made the compiled
+    step divide by zero, which ended the run with a traceback (exit 1). It is a numerical
+    instability (exit 3) with a diagnosis, like the others."""
+    args = ["run", "--preset", "demo", "--set", "layer.rows=2", "--set", "layer.columns=4",
+            "--set", "run.duration=1e-5", "--set", override, "--out", str(tmp_path / "run"),
+            "--no-progress", "--no-figures"]  # fmt: skip
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code in (0, 2, 3), err
+    assert "Traceback" not in err

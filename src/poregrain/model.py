@@ -233,9 +233,9 @@ class Model:
         """Run ``n_steps`` steps of ``dt`` [s] in compiled code; returns ``n_steps``.
 
         Raises:
-            InstabilityError: NaN, a grain or the top wall leaving the layer, or an overlap beyond
-                ``overlap_limit`` of the smaller radius; the message names the step, the
-                grain and the likely cause.
+            InstabilityError: NaN, a grain or the top wall leaving the layer, an overlap beyond
+                ``overlap_limit`` of the smaller radius, or a division by zero in the compiled
+                step; the message names the step, the grain and the likely cause.
         """
         done = 0
         s = self.state
@@ -250,8 +250,18 @@ class Model:
                 fl = fluid.before_chunk(self, dt)
             else:
                 fl = self._dry_fluid
-            k = self.execution.advance(todo, dt, g, pa, self.rp, self.ip, self.wall, self.info,
-                                       fl, fluid is not None, p)  # fmt: skip
+            try:
+                k = self.execution.advance(todo, dt, g, pa, self.rp, self.ip, self.wall,
+                                           self.info, fl, fluid is not None, p)  # fmt: skip
+            except ZeroDivisionError as err:  # compiled code divides like Python: x/0 raises
+                self.box.y_top = float(self.wall[W_Y_TOP])
+                raise InstabilityError(
+                    f"division by zero in the compiled step within {todo} steps after step "
+                    f"{self.steps} ({err}): a parameter far outside its physical range (e.g. a "
+                    "permeability or viscosity that makes the fluid's diffusivity overflow)",
+                    step=self.steps,
+                    cause="division",
+                ) from None
             if fluid is not None:
                 fluid.after_chunk(self)
             done += k
