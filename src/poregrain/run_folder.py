@@ -233,6 +233,10 @@ def prepare_run_folder(
     return path
 
 
+#: how long a run refused by a held lock waits for the holder's record to appear [s]
+HOLDER_GRACE_S = 2.0
+
+
 def _read_holder(fd: int) -> dict[str, Any]:
     """What a lock file says of its holder (empty if nothing, or not readable)."""
     try:
@@ -353,6 +357,12 @@ def acquire_run_folder(
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = _read_holder(fd)
+            # the holder writes its record just after it locks (and truncates first): a
+            # moment's wait names it rather than "no holder"
+            grace = time.monotonic() + HOLDER_GRACE_S
+            while not holder and time.monotonic() < grace:
+                time.sleep(0.02)
+                holder = _read_holder(fd)
             os.close(fd)
             raise RunFolderBusyError(
                 f"run folder {folder} is in use by {describe_holder(holder)}: one run writes "
