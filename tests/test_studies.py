@@ -116,3 +116,46 @@ def test_oneway_reading_follows_the_rule(tmp_path, oneway, twoway, gain, verdict
     d = np.subtract(oneway, twoway)
     assert row["slope_difference"][0] == pytest.approx(d.mean())
     assert row["slope_difference"][1] == pytest.approx(d.std(ddof=1) / math.sqrt(3))
+
+
+def _refine_study(preset: str, coarse: list[float], fine: list[float], seeds=None) -> dict:
+    """A convergence-table study of ``fluid.grid_spacing`` 2.0 → 1.5 with both measures of
+    the default rule set to the given values per seed."""
+    seeds = seeds or list(range(1, len(coarse) + 1))
+
+    def runs(values):
+        return [{"pmax_q999": v, "p_extremum": 2 * v, "seed": float(s)}
+                for s, v in zip(seeds, values)]  # fmt: skip
+
+    return {"base": preset, "key": "fluid.grid_spacing", "values": ["2.0", "1.5"],
+            "cells": {"2.0": runs(coarse), "1.5": runs(fine)}}  # fmt: skip
+
+
+def test_default_rule_follows_physics_md() -> None:
+    """studies/coupling/default_rule.py: the adjoint force becomes the default only when it
+    passes (a) and, at all of D9, D11 and D12 with 5 packings, neither measure moves beyond
+    2 s.e. on refinement; a preset that moves keeps central; missing ones are incomplete."""
+    rule = _script("coupling", "default_rule.py")
+    exact = json.loads((ROOT / "studies/exact/results/exact.json").read_text())
+    assert rule.part_a(exact, "adjoint")[0] and not rule.part_a(exact, "central")[0]
+    coarse = [10.0, 11.0, 9.0, 10.5, 9.5]
+    noise = [10.2, 10.8, 9.3, 10.4, 9.6]  # Δ +0.2, −0.2, +0.3, −0.1, +0.1: 0.9 s.e.
+    moved = [12.0, 13.1, 10.9, 12.4, 11.6]  # Δ ≈ +2 each: far beyond 2 s.e.
+    stable = [_refine_study(p, coarse, noise) for p in rule.PRESETS]
+    assert rule.decide(exact, stable)["default"] == "adjoint"
+    one_moves = stable[:2] + [_refine_study("D12", coarse, moved)]
+    r = rule.decide(exact, one_moves)
+    assert r["default"] == "central" and "fails (b) at D12" in r["verdict"]
+    assert r["part_b_adjoint"]["D12"]["measures"]["pmax_q999"]["delta"] == pytest.approx(
+        np.mean(np.subtract(moved, coarse))
+    )
+    r = rule.decide(exact, stable[1:])
+    assert r["default"] == "central" and r["verdict"].startswith("incomplete")
+    # a preset split over two sessions (seeds 1-3, then 4-5) merges to the same result
+    split = stable[:2] + [
+        _refine_study("D12", coarse[:3], noise[:3], seeds=[1, 2, 3]),
+        _refine_study("D12", coarse[3:], noise[3:], seeds=[4, 5]),
+    ]
+    assert rule.decide(exact, split)["default"] == "adjoint"
+    with pytest.raises(ValueError, match="twice"):
+        rule.decide(exact, stable + [_refine_study("D12", coarse, noise)])
