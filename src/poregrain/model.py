@@ -219,6 +219,7 @@ class Model:
             c.tangential_prefactor,
             c.damping,
             c.damping_code,
+            c.rolling_friction,
             p.pconst,
         )
         self.execution.split(p, self.state.n_free)

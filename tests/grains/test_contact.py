@@ -143,3 +143,57 @@ def test_eq7_stiffness_ratio_both_readings(nu) -> None:
     )
     with pytest.raises(Exception, match="tangential_stiffness"):
         HertzMindlin(tangential_stiffness="hooke")
+
+
+def _rolling_disc(mu_r: float, v0: float, duration: float):
+    """A disc rolling without slip on a nearly flat huge wall grain (radius 10 m: its
+    curvature tilts gravity by < 1e-5 rad over the run), loaded by gravity, started at
+    speed ``v0`` with the spin of pure rolling; returns (distance [m], final speed [m/s],
+    the expected deceleration [m/s²])."""
+    contact = HertzMindlin(friction=0.5, rolling_friction=mu_r)
+    big = 10.0
+    r = 0.5e-3
+    mass = 2640 * 4 / 3 * math.pi * r**3
+    fn = 0.05  # N
+    g = -fn / mass
+    xi0 = (fn / (contact.normal_prefactor * math.sqrt(2 * r * big / (r + big)))) ** (2 / 3)
+    pos = [[50.0, big + r - xi0], [50.0, 0.0]]
+    model = free_grains(pos, np.zeros((2, 2)), [r, big], length=100.0, n_bottom=1,
+                        contact=contact, gravity=(0.0, g), y_top=big + 0.1)  # fmt: skip
+    dt = model.stable_dt(stress=1e6) * 0.5
+    model.advance(20000, dt)  # settle on the wall grain
+    model.state.velocity[0] = (v0, 0.0)
+    model.state.omega[0] = -v0 / r  # rolling to +x: the contact point at rest
+    x0 = model.state.position[0, 0]
+    model.advance(int(round(duration / dt)), dt)
+    # ½ m v² + ½ I ω² with v = −ω r and I = 0.4 m r² (solid sphere), decelerated by the
+    # torque μ_r R* F_n: a = μ_r R* F_n r / (I + m r²)
+    r_star = r * big / (r + big)
+    decel = mu_r * r_star * fn * r / (1.4 * mass * r**2)
+    return model.state.position[0, 0] - x0, float(model.state.velocity[0, 0]), decel
+
+
+def test_rolling_resistance_stops_a_disc_in_the_predicted_distance():
+    """With rolling friction μ_r a disc rolling on a plane decelerates uniformly at
+    a = μ_r R* F_n r/(I + m r²) (the torque μ_r R* F_n against the spin, the plane's
+    friction keeping the rolling): it stops after v0²/(2a). Within 3 %, and it stays
+    stopped (the speed left is below 1 % of v0)."""
+    v0 = 0.1
+    mu_r = 0.02
+    _, _, decel = _rolling_disc(mu_r, v0, 0.0)
+    t_stop = v0 / decel
+    distance, v_end, _ = _rolling_disc(mu_r, v0, 2.0 * t_stop)
+    expected = v0**2 / (2 * decel)
+    assert abs(distance / expected - 1.0) < 0.03
+    assert abs(v_end) < 0.01 * v0
+
+
+def test_without_rolling_friction_the_disc_keeps_rolling():
+    """μ_r = 0 (the default): the same disc rolls on at v0 (no slip, no loss: within 1 %
+    over the time the rolling resistance would stop it in)."""
+    v0 = 0.1
+    _, _, decel = _rolling_disc(0.02, v0, 0.0)
+    t = 2.0 * v0 / decel
+    distance, v_end, _ = _rolling_disc(0.0, v0, t)
+    assert abs(v_end / v0 - 1.0) < 0.01
+    assert abs(distance / (v0 * t) - 1.0) < 0.01

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..state import W_Y_TOP
-from .hertz_mindlin import hertz_mindlin, pair_coefficients
+from .hertz_mindlin import hertz_mindlin, pair_coefficients, rolling_torque
 from .parameters import (
     E_DAMPING,
     E_FRICTION,
@@ -39,6 +39,7 @@ from .parameters import (
     PC_R_I,
     PC_R_J,
     PC_RADII,
+    PC_ROLL,
     R_DRAG,
     R_GX,
     R_GY,
@@ -61,14 +62,15 @@ FASTMATH = False
 
 
 @njit(cache=True)
-def pair_constants(pair_i, pair_j, m, radius, inv_mass, kn_pre, ks_pre, gamma, mode, pconst):
-    """Fill row p of ``pconst`` for every pair: R_i+R_j, K_n√R_ij, K_s√R_ij, c, R_i, R_j
-    (the columns ``PC_*`` of :mod:`poregrain.grains.parameters`)."""
+def pair_constants(pair_i, pair_j, m, radius, inv_mass, kn_pre, ks_pre, gamma, mode, mu_roll,
+                   pconst):  # fmt: skip
+    """Fill row p of ``pconst`` for every pair: R_i+R_j, K_n√R_ij, K_s√R_ij, c, R_i, R_j,
+    μ_r R* (the columns ``PC_*`` of :mod:`poregrain.grains.parameters`)."""
     for p in range(m):
         i = pair_i[p]
         j = pair_j[p]
-        rs, kn, ks, c = pair_coefficients(
-            radius[i], radius[j], inv_mass[i], inv_mass[j], kn_pre, ks_pre, gamma, mode
+        rs, kn, ks, c, roll = pair_coefficients(
+            radius[i], radius[j], inv_mass[i], inv_mass[j], kn_pre, ks_pre, gamma, mode, mu_roll
         )
         pconst[p, PC_RADII] = rs
         pconst[p, PC_KN] = kn
@@ -76,6 +78,7 @@ def pair_constants(pair_i, pair_j, m, radius, inv_mass, kn_pre, ks_pre, gamma, m
         pconst[p, PC_DAMPING] = c
         pconst[p, PC_R_I] = radius[i]
         pconst[p, PC_R_J] = radius[j]
+        pconst[p, PC_ROLL] = roll
 
 
 @njit(inline="always")
@@ -97,8 +100,9 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
     into ``out`` (N, 3); updates their springs Δs. Returns (pairs overlapping beyond the
     limit, the last of them or -1). With ``audit`` (a constant at every call site: the
     audit, serial only) it adds to ``energy`` what the contacts dissipate this step [J] —
-    the normal damping, (F_n − F_elastic) dξ/dt Δt, and the sliding, |F_t| times the slip
-    the Coulomb cap removed from Δs — and the energy ½ (k̃_s(ξ) − k̃_s(ξ − ξ̇Δt)) Δs² the
+    the normal damping, (F_n − F_elastic) dξ/dt Δt, the sliding, |F_t| times the slip
+    the Coulomb cap removed from Δs, and the rolling resistance, |T_r (ω_i − ω_j)| Δt — and
+    the energy ½ (k̃_s(ξ) − k̃_s(ξ − ξ̇Δt)) Δs² the
     held tangential spring gains as its stiffness changes.
 
     The loop is written out here rather than behind a per-pair helper returning a flag:
@@ -140,6 +144,8 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
             omega[i] * ri + omega[j] * rj, spring[p], rs, pconst[p, PC_KN], pconst[p, PC_KS],
             pconst[p, PC_DAMPING], mu, mode, dt,
         )  # fmt: skip
+        w_rel = omega[i] - omega[j]
+        tr = rolling_torque(pconst[p, PC_ROLL], fn, w_rel)  # on i; −tr on j (0 without μ_r)
         if audit:
             inv_r = 1.0 / math.sqrt(r2)
             dvx = vel[i, 0] - vel[j, 0]
@@ -148,7 +154,7 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
             f_el = pconst[p, PC_KN] * math.sqrt(overlap) * overlap
             energy[E_DAMPING] += (fn - f_el) * rate * dt
             vt = (-dvx * dy + dvy * dx) * inv_r + omega[i] * ri + omega[j] * rj
-            energy[E_FRICTION] += abs(ft) * abs(spring[p] + vt * dt - sp)
+            energy[E_FRICTION] += abs(ft) * abs(spring[p] + vt * dt - sp) + abs(tr * w_rel) * dt
             energy[E_STIFFNESS] += spring_stiffness_gain(pconst[p, PC_KS], overlap, rate, dt,
                                                          spring[p])  # fmt: skip
         spring[p] = sp
@@ -159,8 +165,8 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
         out[i, 1] += fy
         out[j, 0] -= fx
         out[j, 1] -= fy
-        out[i, 2] += ri * ft
-        out[j, 2] += rj * ft
+        out[i, 2] += ri * ft + tr
+        out[j, 2] += rj * ft - tr
     return flags, bad
 
 

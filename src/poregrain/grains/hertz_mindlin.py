@@ -18,6 +18,11 @@ Readings of the paper made explicit (docs/physics.md):
   or ``"mindlin"`` (docs/physics.md says what the choice changes).
 * The normal force is clipped at zero (no attraction). Sliding caps ``|k̃_s Δs|`` at
   ``μ F_n`` and keeps the spring at the Coulomb limit.
+* Rolling resistance (not in the paper; ``rolling_friction`` μ_r, default 0 = none): a
+  torque ``−μ_r R* F_n sign(ω_i − ω_j)`` on grain i and its opposite on j, with the
+  effective radius R* = R_i R_j/(R_i + R_j) — the constant-torque ("type A") stand-in of 2D
+  DEM for the rolling stiffness of angular grains. It reverses with the relative spin: near
+  ω_i = ω_j it flickers by μ_r R* F_n Δt/I per step instead of holding the spin at zero.
 """
 
 from __future__ import annotations
@@ -50,6 +55,8 @@ class HertzMindlin:
         density: ρ_s [kg/m³], default 2640 (quartz).
         tangential_stiffness: reading of Eq. 7, ``"paper"`` (as printed, default) or
             ``"mindlin"`` (8G*a, half of it).
+        rolling_friction: rolling resistance μ_r [-] (default 0: none): a torque
+            −μ_r R* F_n sign(ω_i − ω_j) at every contact (`rolling_torque`).
 
     Example:
         >>> c = HertzMindlin()
@@ -88,6 +95,12 @@ class HertzMindlin:
         doc='Eq. 7 as printed, k_s/k_n = 2.57 ("paper"), or Mindlin\'s 8G*a, 1.29 ("mindlin")',
         choices=TANGENTIAL_STIFFNESS,
     )
+    rolling_friction: float = parameter(
+        0.0,
+        doc="rolling resistance μ_r: a torque −μ_r R* F_n sign(ω_i − ω_j), R* = R_iR_j/(R_i+R_j) "
+        "(0: none, the paper's discs)",
+        minimum=0.0,
+    )
 
     def __post_init__(self) -> None:
         validate_parameters(self, "grains")
@@ -111,12 +124,13 @@ class HertzMindlin:
 
 
 @njit(inline="always")
-def pair_coefficients(ri, rj, inv_mi, inv_mj, kn_pre, ks_pre, gamma, mode):
+def pair_coefficients(ri, rj, inv_mi, inv_mj, kn_pre, ks_pre, gamma, mode, mu_roll):
     """Per-pair constants, computed once per neighbour-list build.
 
-    Returns (R_i + R_j, K_n √R_ij, K_s √R_ij, damping coefficient). With R_ij and m_ij the
-    harmonic means; the damping force is ``c ξ^¼ ξ̇`` (natural reading: γ√(k̃_n m_ij) with
-    k̃_n = K_n√(R_ij ξ)) or ``c ξ̇`` (literal reading: γ m_ij).
+    Returns (R_i + R_j, K_n √R_ij, K_s √R_ij, damping coefficient, μ_r R* [m]). With R_ij
+    and m_ij the harmonic means; the damping force is ``c ξ^¼ ξ̇`` (natural reading:
+    γ√(k̃_n m_ij) with k̃_n = K_n√(R_ij ξ)) or ``c ξ̇`` (literal reading: γ m_ij); R* =
+    R_i R_j/(R_i + R_j) the rolling resistance's effective radius.
     """
     rs = ri + rj
     r_ij = 2.0 * ri * rj / rs
@@ -127,7 +141,7 @@ def pair_coefficients(ri, rj, inv_mi, inv_mj, kn_pre, ks_pre, gamma, mode):
         c = gamma * math.sqrt(kn * m_ij)
     else:
         c = gamma * m_ij
-    return rs, kn, ks_pre * root, c
+    return rs, kn, ks_pre * root, c, mu_roll * ri * rj / rs
 
 
 @njit(inline="always")
@@ -168,3 +182,16 @@ def hertz_mindlin(dx, dy, r2, dvx, dvy, spin, spring, rs, kn, ks, c, mu, mode, d
         s = limit / k
     # force on i: -F_n n + F_t t with t = (-n_y, n_x)
     return -fn * nx - ft * ny, -fn * ny + ft * nx, ft, s, overlap, fn
+
+
+@njit(inline="always")
+def rolling_torque(roll, fn, w_rel):
+    """The rolling resistance's torque on grain i [N m] (its opposite acts on j): ``roll`` =
+    μ_r R* [m] (`pair_coefficients`), ``fn`` F_n [N], ``w_rel`` = ω_i − ω_j [1/s]; 0 when
+    the grains do not spin relative to each other (and, exactly, when μ_r = 0)."""
+    t = roll * fn
+    if w_rel > 0.0:
+        return -t
+    if w_rel < 0.0:
+        return t
+    return 0.0

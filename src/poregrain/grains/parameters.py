@@ -21,7 +21,8 @@ capped speed and drag).
 ``pconst`` (float64, (M, `N_PCONST`)): the per-pair constants of the contact law, one row
 per listed pair, filled at each neighbour-list build
 (:func:`poregrain.grains.engine.pair_constants`): R_i + R_j [m], K_n√R_ij and K_s√R_ij (the
-prefactors of Eqs. 4–7), the damping coefficient, R_i and R_j [m].
+prefactors of Eqs. 4–7), the damping coefficient, R_i and R_j [m], and μ_r R* [m] (the
+rolling resistance's torque per newton of F_n).
 
 The wall state's slots (``W_*``) are named with the state, in :mod:`poregrain.state`.
 
@@ -74,7 +75,8 @@ PC_KS = 2  # K_s √R_ij
 PC_DAMPING = 3  # the normal damping coefficient c
 PC_R_I = 4  # R_i [m]
 PC_R_J = 5  # R_j [m]
-N_PCONST = 6
+PC_ROLL = 6  # μ_r R* [m], the rolling resistance (0 without it)
+N_PCONST = 7
 
 # energy: the audit's running sums [J] (Model(energy_audit=True); empty when off). Works on
 # the free grains (contacts' forces and torques, the fluid, the body force, the drag), the
