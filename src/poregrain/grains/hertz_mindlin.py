@@ -11,7 +11,7 @@ Readings of the paper made explicit (docs/physics.md):
   units of the contact's natural frequency, damping force ``γ √(k̃_n m_ij) ξ̇``; ``"literal"``
   takes γ in s⁻¹, force ``γ m_ij ξ̇`` — negligible at contact frequencies of ~10⁶ s⁻¹, so
   collisions are nearly elastic. The default is the one that dissipates; the restitution
-  coefficient of each reading is measured in ``tests/test_contact.py`` and in the docs.
+  coefficient of each reading is measured in ``tests/grains/test_contact.py`` and in the docs.
 * Eq. 7 as printed gives k̃_s/k̃_n = 6(1−ν)/(2−ν) ≈ 2.57; Mindlin's tangential stiffness
   8G*a (G* = G/(2(2−ν)) for like grains) against the same secant normal stiffness
   k̃_n = F_n/ξ gives 3(1−ν)/(2−ν) ≈ 1.29. ``tangential_stiffness = "paper"`` (default)
