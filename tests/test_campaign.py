@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -426,11 +427,12 @@ def test_combine_fills_the_claims_table_of_a_doc(finished, tmp_path: Path, capsy
     assert text.startswith("# Title\n\nkept above\n") and text.endswith(
         f"{CLAIMS_END}\nkept below\n"
     )
-    assert "From [`all/report.md`](all/report.md), written " in text
+    assert "From [`all/report.md`](all/report.md): every claim judged once" in text
+    assert not re.search(r"\d{4}-\d{2}-\d{2}", text)  # no date in the doc
     table = [line for line in text.splitlines() if line.startswith("|")]
     report = (combined / "report.md").read_text().splitlines()
-    assert table[0] == "| claim | runs | paper | ours | holds | judged |"
-    assert table[1] == "|---|---|---|---|---|---|"
+    assert table[0] == "| claim | runs | paper | ours | holds | why | judged |"
+    assert table[1] == "|---|---|---|---|---|---|---|"
     n_claims = len(campaign.CLAIMS) + len(PAPER_CLAIMS)
     assert all(row in report for row in table) and len(table) == 2 + n_claims  # header, rule
     bare = tmp_path / "bare.md"
@@ -439,6 +441,50 @@ def test_combine_fills_the_claims_table_of_a_doc(finished, tmp_path: Path, capsy
     assert main([*args[:-1], str(elsewhere), "--doc", str(bare)]) == 2
     assert "has no claims section to fill" in capsys.readouterr().err
     assert not elsewhere.exists() and bare.read_text() == "no markers\n"  # refused first
+
+
+def test_the_why_column_comes_from_causes_toml_for_the_verdict_it_explains(
+    tmp_path: Path,
+) -> None:
+    """``causes.toml`` beside the combined report fills the *why* column: its links are
+    rewritten for the doc's folder, and a cause written for another verdict is not shown."""
+    from poregrain.campaign.publish import (
+        CLAIMS_BEGIN,
+        CLAIMS_END,
+        _why,
+        fill_claims,
+        read_causes,
+    )
+
+    dest = tmp_path / "studies" / "t1"
+    dest.mkdir(parents=True)
+    (dest / "causes.toml").write_text(
+        '[a]\nholds = "no"\nwhy = "see [the replays](../coupling/oneway.md) | here"\n'
+        '[b]\nholds = "no"\nwhy = "an old cause"\n'
+    )
+    causes = read_causes(dest)
+    base = {"runs": ["D1"], "paper": "p", "ours": "o", "missing": [], "source": "combined"}
+    base["realisations"] = {"D1": 3}
+    claims = [{**base, "key": "a", "claim": "A", "holds": "no"}]
+    claims += [{**base, "key": "b", "claim": "B", "holds": "yes"}]
+    claims += [{**base, "key": "c", "claim": "C", "holds": "yes"}]
+    for claim in claims:
+        claim["why"] = _why(claim, causes.get(claim["key"]))
+    assert claims[1]["why"].startswith("(the cause in causes.toml explains the verdict 'no'")
+    assert claims[2]["why"] == ""
+    (dest / "claims.json").write_text(json.dumps({"written": "2000-01-01", "claims": claims}))
+    (dest / "report.md").write_text("report\n")
+    doc = tmp_path / "docs" / "page.md"
+    doc.parent.mkdir()
+    doc.write_text(f"{CLAIMS_BEGIN}\n{CLAIMS_END}\n")
+    text = fill_claims(doc, dest / "report.md").read_text()
+    assert "2000" not in text and "`causes.toml` beside it" in text
+    rows = [line for line in text.splitlines() if line.startswith("| ")][1:]
+    assert "[the replays](../studies/coupling/oneway.md) \\| here | combined |" in rows[0]
+    assert "an old cause" not in rows[1] and rows[2].endswith("| — | combined |")
+    (dest / "causes.toml").write_text('[a]\nwhy = "no verdict"\n')
+    with pytest.raises(ConfigError, match="needs holds"):
+        read_causes(dest)
 
 
 def test_trim_analysis_keeps_counts_and_the_first_events() -> None:

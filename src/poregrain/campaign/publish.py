@@ -20,7 +20,8 @@ analyses were published (it has ``campaign.json`` but no ``analyses/``) contribu
 judged claim rows as they were: a claim none of whose runs has an analysis is carried over
 from the folder that judged it, and the report says so. The published series of every run
 are handed to the claims too: the P̄ peak claims read them where an analysis predates
-``pressure_peaks`` (:mod:`poregrain.analysis.claims`).
+``pressure_peaks`` (:mod:`poregrain.analysis.claims`). Beside each verdict the report
+shows its cause, from ``causes.toml`` in the report's folder (:data:`CAUSES`).
 
 CLI: ``poregrain campaign table1 --out RUNS --report-only --publish DEST`` (judge the
 finished runs, run nothing, publish) and ``poregrain campaign table1 --combine DIR
@@ -31,6 +32,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -45,6 +47,7 @@ from poregrain.json_data import write_json
 
 __all__ = [
     "ANALYSES",
+    "CAUSES",
     "CLAIMS_BEGIN",
     "CLAIMS_END",
     "SERIES",
@@ -52,6 +55,7 @@ __all__ = [
     "combine_published",
     "fill_claims",
     "publish_campaign",
+    "read_causes",
     "read_series",
     "trim_analysis",
     "verdict",
@@ -259,11 +263,18 @@ def combine_published(
     out). A claim without any published analysis among its runs is carried over from the
     source that judged it (the one with the most realisations), marked as such.
 
+    Each claim's *why* (the measurement that shows its verdict) is read from
+    ``dest/causes.toml`` (:data:`CAUSES`, :func:`read_causes`) where that file has an entry
+    for the claim's key; an entry written for another verdict than the claim has now is not
+    shown, and the row says so, so that a verdict changed by a new part does not keep an old
+    explanation.
+
     Returns:
         The path of ``dest/report.md``.
 
     Raises:
-        ConfigError: a source is not a published campaign, or two hold the same run.
+        ConfigError: a source is not a published campaign, two hold the same run, or
+            ``dest/causes.toml`` cannot be read.
     """
     dest = Path(dest)
     if not sources:
@@ -296,6 +307,7 @@ def combine_published(
                 series.setdefault(run.split("/")[0], (run, path))
                 curves[run] = read_series(path)
     claims = evaluate_claims(analyses, curves)
+    causes = read_causes(dest)
     from poregrain.plot.campaign import campaign_figures  # (matplotlib only when combining)
 
     dest.mkdir(parents=True, exist_ok=True)
@@ -322,7 +334,10 @@ def combine_published(
         if best is not None:
             _, source, data, old = best
             claim.update({k: old[k] for k in ("ours", "holds", "missing", "realisations")})
-            claim["source"] = f"carried over from {source} (written {data.get('written')})"
+            claim["source"] = f"carried over from {source}"
+            claim["source_written"] = data.get("written")
+    for claim in claims:
+        claim["why"] = _why(claim, causes.get(claim["key"]))
     combined = {
         "name": name,
         "written": now(),
@@ -378,7 +393,8 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
         "(`poregrain.analysis.claims`) over every published run of its presets; with several "
         "realisations the numbers are mean ± standard error. A verdict counts only when "
         f"every preset of the claim has at least {MIN_REALISATIONS} realisations; until then "
-        "it is marked partial.",
+        "it is marked partial. The *why* column is the measurement that shows each verdict "
+        f"(`{CAUSES}` in this folder).",
         "",
         *_claims_table(combined["claims"]),
     ]
@@ -397,20 +413,86 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
     return lines
 
 
-def _claims_table(claims: Sequence[Mapping[str, Any]]) -> list[str]:
-    """The combined claims table's markdown lines: header, rule and one row per claim."""
+def _claims_table(
+    claims: Sequence[Mapping[str, Any]], relink: tuple[Path, Path] | None = None
+) -> list[str]:
+    """The combined claims table's markdown lines: header, rule and one row per claim.
+
+    ``relink`` = (from, to): the links of the *why* column are relative to folder ``from``
+    (the combined report's); they are rewritten relative to folder ``to``.
+    """
     from poregrain.campaign.report import _md
 
-    lines = [CLAIMS_HEADER, "|---|---|---|---|---|---|"]
+    lines = [CLAIMS_HEADER, "|---|---|---|---|---|---|---|"]
     for c in claims:
         runs = ", ".join(c["runs"])
         if c["missing"] and c["holds"] != "not evaluated":
             runs += f" (missing: {', '.join(c['missing'])})"
+        why = str(c.get("why") or "—")
+        if relink is not None:
+            why = _relinked(why, *relink)
         lines.append(
             f"| {c['claim']} | {runs} | {c['paper']} | {_md(c['ours'])} | {verdict(c)} | "
-            f"{_md(c['source'])} |"
+            f"{_md(why)} | {_md(c['source'])} |"
         )
     return lines
+
+
+#: the file in a combined report's folder that gives each verdict's cause (the *why*
+#: column): one TOML table per claim key, ``holds`` (the verdict it explains: ``"yes"``,
+#: ``"no"`` or ``"not measurable"``) and ``why`` (markdown; links relative to the folder)
+CAUSES = "causes.toml"
+
+
+def read_causes(dest: str | os.PathLike) -> dict[str, dict[str, str]]:
+    """The causes of ``dest/causes.toml`` by claim key (empty without the file).
+
+    Raises:
+        ConfigError: the file is not TOML, or an entry lacks ``holds`` or ``why``.
+    """
+    import tomllib
+
+    path = Path(dest) / CAUSES
+    if not path.exists():
+        return {}
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ConfigError(f"cannot read {path}: {err}", "causes", str(path)) from None
+    for key, entry in data.items():
+        if not isinstance(entry, dict) or not {"holds", "why"} <= set(entry):
+            raise ConfigError(
+                f"{path}: [{key}] needs holds = the verdict it explains and why = its cause",
+                "causes",
+                str(path),
+            )
+    return {key: {"holds": str(e["holds"]), "why": str(e["why"])} for key, e in data.items()}
+
+
+def _why(claim: Mapping[str, Any], cause: Mapping[str, str] | None) -> str:
+    """The *why* cell of a claim: its cause when that was written for the verdict it has
+    now; otherwise it says the cause is missing or was written for another verdict."""
+    if cause is None:
+        return ""
+    if cause["holds"] != claim["holds"]:
+        return f"(the cause in {CAUSES} explains the verdict {cause['holds']!r}, not this one)"
+    return cause["why"]
+
+
+_LINK = re.compile(r"\]\(([^()\s#]+)(#[^()\s]*)?\)")
+
+
+def _relinked(text: str, source: Path, target: Path) -> str:
+    """``text`` with its relative markdown links, written from folder ``source``,
+    rewritten to be read from folder ``target``."""
+
+    def one(match: re.Match[str]) -> str:
+        link, anchor = match.group(1), match.group(2) or ""
+        if "://" in link or link.startswith(("/", "mailto:")):
+            return match.group(0)
+        return f"]({_rel(source / link, target)}{anchor})"
+
+    return _LINK.sub(one, text)
 
 
 def _judged(row: Mapping[str, Any], runs: Mapping[str, Any]) -> str:
@@ -426,7 +508,7 @@ def _judged(row: Mapping[str, Any], runs: Mapping[str, Any]) -> str:
 
 
 #: the header row of a combined report's claims table
-CLAIMS_HEADER = "| claim | runs | paper | ours | holds | judged |"
+CLAIMS_HEADER = "| claim | runs | paper | ours | holds | why | judged |"
 
 #: the lines of a markdown file between which ``campaign --combine … --doc FILE`` writes
 #: the combined claims table (docs/reproduction.md has them)
@@ -437,7 +519,9 @@ CLAIMS_END = "<!-- combined claims: end -->"
 def fill_claims(doc: str | os.PathLike, report: str | os.PathLike) -> Path:
     """Copy the claims table of a combined ``report`` (``report.md`` of
     :func:`combine_published`) into ``doc``, between the lines :data:`CLAIMS_BEGIN` and
-    :data:`CLAIMS_END`; the rest of ``doc`` is left as it is.
+    :data:`CLAIMS_END`; the rest of ``doc`` is left as it is. The lines carry no date (the
+    report keeps when it was written), and the *why* column's links are rewritten to be
+    read from ``doc``'s folder.
 
     Returns:
         The path of ``doc``.
@@ -449,8 +533,11 @@ def fill_claims(doc: str | os.PathLike, report: str | os.PathLike) -> Path:
     text, lines, begin, end = _claims_section(doc)
     combined = json.loads((report.parent / "claims.json").read_text())
     link = _rel(report, doc.parent)
-    table = [f"From [`{link}`]({link}), written {combined['written']}:", ""]
-    table += _claims_table(combined["claims"])
+    head = f"From [`{link}`]({link}): every claim judged once over the published parts"
+    if (report.parent / CAUSES).exists():
+        head += f"; the *why* column is from `{CAUSES}` beside it"
+    table = [head + ":", ""]
+    table += _claims_table(combined["claims"], relink=(report.parent, doc.parent))
     new = lines[: begin + 1] + table + lines[end:]
     doc.write_text("\n".join(new) + ("\n" if text.endswith("\n") else ""))
     return doc
