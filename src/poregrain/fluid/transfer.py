@@ -25,30 +25,8 @@ def node_weights(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
     (positions within one period of [0, Lx) are wrapped); y is clamped to the wall lines.
     A NaN coordinate gives NaN weights on valid nodes (never an index outside the grid).
     """
-    fx = x * inv_dx
-    fl = np.floor(fx)
-    wx = fx - fl
-    j0 = int(fl)
-    if j0 >= nx:
-        j0 -= nx
-    elif j0 < 0:
-        j0 += nx
-    if j0 < 0 or j0 >= nx:  # NaN (or beyond one period)
-        j0 = 0
-    j1 = j0 + 1
-    if j1 == nx:
-        j1 = 0
-    fy = (y - y_bottom) * inv_dy
-    if fy < 0.0:
-        fy = 0.0
-    elif fy > ny - 1.0:
-        fy = ny - 1.0
-    i0 = int(fy)
-    if i0 > ny - 2:
-        i0 = ny - 2
-    if i0 < 0:  # NaN
-        i0 = 0
-    wy = fy - i0
+    j0, j1, wx = _x_stencil(x * inv_dx, nx)
+    i0, wy = _y_stencil(y, ny, inv_dy, y_bottom)
     return j0, j1, i0, i0 + 1, wx, wy
 
 
@@ -66,11 +44,9 @@ def _x_stencil(fx, nx):
 
 
 @njit(inline="always")
-def grain_cell(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
-    """`node_weights` as flat node indices: (k00, k01, k10, k11, wx, wy), ``k_ab`` the index
-    ``i·nx + j`` (uint64, never outside the grid) of node (i0 + a, j0 + b)."""
-    j0, j1, wx = _x_stencil(x * inv_dx, nx)
-    d1 = j1 - j0
+def _y_stencil(y, ny, inv_dy, y_bottom):
+    """Linear stencil across the node rows at height ``y`` [m], clamped to the wall lines:
+    (i0, w1), the point's weight ``1 − w1`` on row i0 and ``w1`` on row i0 + 1."""
     fy = (y - y_bottom) * inv_dy
     if fy < 0.0:
         fy = 0.0
@@ -79,7 +55,16 @@ def grain_cell(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
     i0 = int(fy)
     i0 = ny - 2 if i0 > ny - 2 else i0
     i0 = 0 if i0 < 0 else i0  # NaN
-    wy = fy - i0
+    return i0, fy - i0
+
+
+@njit(inline="always")
+def grain_cell(x, y, nx, ny, inv_dx, inv_dy, y_bottom):
+    """`node_weights` as flat node indices: (k00, k01, k10, k11, wx, wy), ``k_ab`` the index
+    ``i·nx + j`` (uint64, never outside the grid) of node (i0 + a, j0 + b)."""
+    j0, j1, wx = _x_stencil(x * inv_dx, nx)
+    d1 = j1 - j0
+    i0, wy = _y_stencil(y, ny, inv_dy, y_bottom)
     k = i0 * nx + j0
     return (uint64(k), uint64(k + d1), uint64(k + nx), uint64(k + nx + d1), wx, wy)
 
