@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from poregrain import campaign
-from poregrain.analysis.claims import PAPER_CLAIMS
 from poregrain.campaign.legs import LEGS_FILE as LEGS
 from poregrain.errors import ConfigError
+from poregrain.paper.claims import PAPER_CLAIMS
 
 TINY = ("layer.rows=6", "run.output_interval=5e-5", "run.checkpoint_interval=0.05")
 DURATION = 0.002
@@ -239,7 +239,7 @@ def test_claims_on_ensembles_use_means_and_show_the_spread() -> None:
 
 
 def test_mean_se() -> None:
-    from poregrain.analysis.claims import mean_se
+    from poregrain.paper.claims import mean_se
 
     mean, se, n = mean_se([1.0, 3.0, float("nan")])
     assert (mean, n) == (2.0, 2) and se == pytest.approx(1.0)

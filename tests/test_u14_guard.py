@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from poregrain.analysis.claims import U14_FRICTION, U14_PRESSURE_SHARE
 from poregrain.config import load_config
+from poregrain.paper.claims import U14_FRICTION, U14_PRESSURE_SHARE
 from poregrain.runner import run_case
 from poregrain.write.hdf5 import read_timeseries
 

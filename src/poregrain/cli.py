@@ -233,9 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _registrations():
     """Subcommands contributed by other modules (each a ``register(subparsers)``)."""
-    from .analysis import commands as analysis_commands
+    from .paper import commands as paper_commands
 
-    out = [analysis_commands.register]
+    out = [paper_commands.register]
     for module in (
         "poregrain.validation.commands",
         "poregrain.analysis.run_commands",

@@ -10,7 +10,7 @@
   above σ_n (length, μ_a then), and at each snapshot the share of nodes above σ_n.
 
 All SI (Pa, s) unless a key says otherwise; plain data, JSON-ready. The claims that read
-them are listed in :mod:`poregrain.analysis.claims`.
+them are listed in :mod:`poregrain.paper.claims`.
 """
 
 from __future__ import annotations

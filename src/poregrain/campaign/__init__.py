@@ -24,15 +24,6 @@ CLI: ``poregrain campaign table1 --out DIR [--workers N] [--realisations N] [--d
 [--presets D1,D2] [--scheduler ADDRESS] [--set KEY=VALUE] [--doc PATH]``.
 """
 
-from poregrain.analysis.claims import (  # the claims the report judges (one home: claims.py)
-    CLAIMS,
-    EQ34_TOLERANCE,
-    R_GOOD,
-    SLOPE_FACTOR,
-    U14_FRICTION,
-    U14_PRESSURE_SHARE,
-    evaluate_claims,
-)
 from poregrain.campaign.cli import _campaign_command as _campaign_command
 from poregrain.campaign.cli import register
 from poregrain.campaign.execute import LEGS_FILE, run_campaign
@@ -48,6 +39,15 @@ from poregrain.campaign.plan import (
     plan_run,
 )
 from poregrain.campaign.report import write_report
+from poregrain.paper.claims import (  # the claims the report judges (one home: claims.py)
+    CLAIMS,
+    EQ34_TOLERANCE,
+    R_GOOD,
+    SLOPE_FACTOR,
+    U14_FRICTION,
+    U14_PRESSURE_SHARE,
+    evaluate_claims,
+)
 
 __all__ = [
     "CAMPAIGNS",

@@ -144,7 +144,7 @@ def run_campaign(
     With ``realisations`` = N > 1 each preset runs N times, with packing seeds
     ``run.seed`` = s, s+1, …, s+N−1 (s the preset's seed, 1 by default), into
     ``out/<preset>/r<i>/``; the claims are then judged on mean ± standard error over the
-    realisations (:mod:`poregrain.analysis.claims`).
+    realisations (:mod:`poregrain.paper.claims`).
 
     Args:
         name: campaign (:data:`CAMPAIGNS`; ``"table1"``: D1…D12, U13, U14).

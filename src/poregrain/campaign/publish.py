@@ -13,14 +13,14 @@ into a folder meant for the repository (the Table 1 ensemble's parts are under
 ``studies/table1/parts/``, e.g. ``studies/table1/parts/d9``).
 
 :func:`combine_published` then judges the claims once over all runs of several published
-folders (:func:`poregrain.analysis.claims.evaluate_claims`, the same rule as one campaign)
+folders (:func:`poregrain.paper.claims.evaluate_claims`, the same rule as one campaign)
 and writes one ``report.md`` and ``claims.json``, with the Fig. 18 slopes of every drained
 run and, once the parts hold D3 and D9 series, Fig. 8. A published folder written before
 analyses were published (it has ``campaign.json`` but no ``analyses/``) contributes its
 judged claim rows as they were: a claim none of whose runs has an analysis is carried over
 from the folder that judged it, and the report says so. The published series of every run
 are handed to the claims too: the P̄ peak claims read them where an analysis predates
-``pressure_peaks`` (:mod:`poregrain.analysis.claims`).
+``pressure_peaks`` (:mod:`poregrain.paper.claims`).
 
 CLI: ``poregrain campaign table1 --out RUNS --report-only --publish DEST`` (judge the
 finished runs, run nothing, publish) and ``poregrain campaign table1 --combine DIR
@@ -38,10 +38,10 @@ from typing import Any
 
 import numpy as np
 
-from poregrain.analysis.claims import evaluate_claims
 from poregrain.campaign.legs import now
 from poregrain.errors import ConfigError
 from poregrain.json_data import write_json
+from poregrain.paper.claims import evaluate_claims
 
 __all__ = [
     "ANALYSES",
@@ -375,7 +375,7 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
         "from: "
         + ", ".join(f"[`{s}`]({_rel(s, dest)}/report.md)" for s in combined["sources"])
         + ". Each claim is judged by the same rule as in one campaign "
-        "(`poregrain.analysis.claims`) over every published run of its presets; with several "
+        "(`poregrain.paper.claims`) over every published run of its presets; with several "
         "realisations the numbers are mean ± standard error. A verdict counts only when "
         f"every preset of the claim has at least {MIN_REALISATIONS} realisations; until then "
         "it is marked partial.",

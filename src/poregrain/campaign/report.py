@@ -1,7 +1,7 @@
 """The campaign's report: ``report.md``, ``campaign.json`` and the links to its figures.
 
 :func:`write_report` reads each run's ``analysis.json``, judges the paper's claims on them
-(:func:`poregrain.analysis.claims.evaluate_claims`), draws the campaign figures
+(:func:`poregrain.paper.claims.evaluate_claims`), draws the campaign figures
 (:func:`poregrain.plot.campaign.campaign_figures`) and writes the tables: claims, and runs
 with their wall time over all legs.
 """
@@ -14,7 +14,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from poregrain.analysis.claims import (
+from poregrain.campaign.legs import now, read_legs
+from poregrain.json_data import write_json
+from poregrain.paper.claims import (
     EQ34_TOLERANCE,
     R_GOOD,
     SLOPE_FACTOR,
@@ -24,8 +26,6 @@ from poregrain.analysis.claims import (
     _num,
     evaluate_claims,
 )
-from poregrain.campaign.legs import now, read_legs
-from poregrain.json_data import write_json
 from poregrain.plot.campaign import campaign_figures
 
 __all__ = ["write_report"]
@@ -133,7 +133,7 @@ def write_report(
         "over each run's window (2.78 τ1, τ1 its slowest drainage time; docs/physics.md); "
         "events are sustained μ_a ≤ 0 with the load on the fluid (EVENT_CRITERION, "
         "docs/physics.md). With several realisations every number is mean ± standard error "
-        "and the rule applies to the means (`poregrain.analysis.claims`).",
+        "and the rule applies to the means (`poregrain.paper.claims`).",
         "",
         "## Runs and wall time",
         "",

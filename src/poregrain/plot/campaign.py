@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from poregrain.analysis.claims import _f, _g
 from poregrain.analysis.measures import porosity_rate
+from poregrain.paper.claims import _f, _g
 from poregrain.plot._common import new_figure, save
 from poregrain.write.readers import read_timeseries
 

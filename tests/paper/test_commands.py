@@ -9,9 +9,9 @@ import math
 
 import pytest
 
-from poregrain.analysis import commands
-from poregrain.analysis.commands import register
 from poregrain.analysis.dimensionless import assess
+from poregrain.paper import commands
+from poregrain.paper.commands import register
 
 
 @pytest.fixture()

@@ -1,7 +1,7 @@
-"""The thresholds of :mod:`poregrain.analysis.claims` and the ensemble statistics its rules
+"""The thresholds of :mod:`poregrain.paper.claims` and the ensemble statistics its rules
 share (mean ± standard error). The claims, their measures and why each threshold has its
-value are stated in :mod:`poregrain.analysis.claims`, which re-exports all of these; this
-leaf module exists so that :mod:`poregrain.analysis.paper_claims` can read them without an
+value are stated in :mod:`poregrain.paper.claims`, which re-exports all of these; this
+leaf module exists so that :mod:`poregrain.paper.paper_claims` can read them without an
 import circle.
 """
 

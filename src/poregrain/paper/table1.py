@@ -2,10 +2,11 @@
 
 Every run is stored with its printed parameters and printed De and LP (as strings, so the
 number of printed digits is kept). :func:`evaluate_table1` recomputes De (Eq. 32) and LP
-(Eq. 40, 43 or 41, chosen by the regime, Fig. 20) with :func:`~.dimensionless.assess` and
-compares them with the printed values to the printed digits.
+(Eq. 40, 43 or 41, chosen by the regime, Fig. 20) with
+:func:`~poregrain.analysis.dimensionless.assess` and compares them with the printed values to
+the printed digits.
 
-Findings (reproduced by ``tests/analysis/test_table1.py``):
+Findings (reproduced by ``tests/paper/test_table1.py``):
 
 * k0 must be taken from Eq. 24 with Φ = 0.2 and the k_c of section 5 (4.6e-11 … 4.6e-15 m²,
   and 4.6e-10 m² for the undrained runs' k_i), i.e. k0 = 4.2875 k_c = 1.97225e-10 … m²

@@ -6,7 +6,7 @@ text's ΔΦ), so none of the values below is typed in: :func:`disagreements` com
 ``poregrain table1`` lists them under the table, and ``poregrain assess`` names the Table 1
 runs an assessed layer matches and their entries (:func:`table1_matches`).
 
-The entries (reproduced by ``tests/analysis/test_paper_numbers.py``):
+The entries (reproduced by ``tests/paper/test_paper_numbers.py``):
 
 * U14's LP (Table 1: 1.7) against Eq. 41 with the ΔΦ = −2e-4 of the text (section 6.3,
   Fig. 16a): 1.02 at U14's initial Φ = 0.2385, 1.16 at footnote d's Φ = 0.2; 1.7 needs
@@ -42,7 +42,7 @@ from poregrain.analysis.dimensionless import (
     lp_drained,
     lp_undrained,
 )
-from poregrain.analysis.table1 import (
+from poregrain.paper.table1 import (
     D12_ZETA_FOR_PRINTED_DE,
     TABLE1_RUNS,
     Table1Run,

@@ -143,7 +143,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from poregrain.analysis.claim_thresholds import (  # re-exported
+from poregrain.paper.claim_thresholds import (  # re-exported
     EQ34_TOLERANCE,
     LARGE_SHARE,
     LOCAL_SHARE,
@@ -242,7 +242,7 @@ CLAIMS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
 _D1_D10 = tuple(f"D{i}" for i in range(1, 11))
 
 #: The paper's other statements about its runs (issue 26): (key, claim, runs, paper's
-#: statement/number), judged by :func:`poregrain.analysis.paper_claims.judge_paper_claim`.
+#: statement/number), judged by :func:`poregrain.paper.paper_claims.judge_paper_claim`.
 PAPER_CLAIMS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
     (
         "fig10_both_d8_d9_d11",
@@ -504,7 +504,7 @@ def evaluate_claims(
 def _evaluate_paper_claims(
     analyses: Mapping[str, Any], series: Mapping[str, Mapping[str, Any]]
 ) -> list[dict[str, Any]]:
-    from poregrain.analysis.paper_claims import judge_paper_claim, run_values
+    from poregrain.paper.paper_claims import judge_paper_claim, run_values
 
     values: dict[str, list[dict[str, Any]]] = {}
     for name, value in analyses.items():

@@ -1,4 +1,4 @@
-"""The rules of PAPER_CLAIMS (poregrain.analysis.paper_claims) on synthetic run values:
+"""The rules of PAPER_CLAIMS (poregrain.paper.paper_claims) on synthetic run values:
 each claim holds on a case built to meet its threshold and fails (or is not measurable)
 on one built to miss it."""
 
@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from poregrain.analysis import claims as C
-from poregrain.analysis import paper_claims as P
 from poregrain.campaign.publish import verdict
+from poregrain.paper import claims as C
+from poregrain.paper import paper_claims as P
 
 
 def test_doctests() -> None:

@@ -1,5 +1,5 @@
-"""The rules of :data:`poregrain.analysis.claims.PAPER_CLAIMS` (measures and thresholds are
-stated in :mod:`poregrain.analysis.claims`, fixed before any was evaluated).
+"""The rules of :data:`poregrain.paper.claims.PAPER_CLAIMS` (measures and thresholds are
+stated in :mod:`poregrain.paper.claims`, fixed before any was evaluated).
 
 :func:`run_values` gathers the scalars one run contributes (its ``analysis.json`` data and,
 for runs analysed before :mod:`poregrain.analysis.peaks` existed, its published block-mean
@@ -15,8 +15,8 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from poregrain.analysis import claim_thresholds as C
 from poregrain.analysis.peaks import series_peaks
+from poregrain.paper import claim_thresholds as C
 
 __all__ = ["judge_paper_claim", "order_holds", "run_values"]
 

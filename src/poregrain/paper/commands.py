@@ -41,9 +41,9 @@ from poregrain.analysis.dimensionless import (
     Assessment,
     assess,
 )
-from poregrain.analysis.paper_numbers import disagreements, table1_matches
-from poregrain.analysis.table1 import TABLE1_RUNS, Table1Row, evaluate_table1
 from poregrain.json_data import plain
+from poregrain.paper.paper_numbers import disagreements, table1_matches
+from poregrain.paper.table1 import TABLE1_RUNS, Table1Row, evaluate_table1
 
 EXIT_USAGE = 2
 

@@ -7,9 +7,9 @@ import math
 
 import pytest
 
-from poregrain.analysis import table1 as t1
 from poregrain.analysis.dimensionless import deborah, lp_drained
-from poregrain.analysis.table1 import (
+from poregrain.paper import table1 as t1
+from poregrain.paper.table1 import (
     D12_ZETA_FOR_PRINTED_DE,
     TABLE1_RUNS,
     delta_porosity_for_lp,

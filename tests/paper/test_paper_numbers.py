@@ -8,9 +8,9 @@ import doctest
 
 import pytest
 
-from poregrain.analysis import paper_numbers as pn
-from poregrain.analysis.commands import register
-from poregrain.analysis.table1 import matches_printed
+from poregrain.paper import paper_numbers as pn
+from poregrain.paper.commands import register
+from poregrain.paper.table1 import matches_printed
 
 BETA, ETA = 4.5e-10, 1e-3
 
