@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from poregrain.sweep import run_sweep
+from poregrain.ensemble.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -239,8 +239,8 @@ def _registrations():
     for module in (
         "poregrain.validation.commands",
         "poregrain.analysis.run_commands",
-        "poregrain.campaign",
-        "poregrain.sweep",
+        "poregrain.paper.cli",
+        "poregrain.ensemble.sweep",
     ):
         try:
             mod = __import__(module, fromlist=["register"])

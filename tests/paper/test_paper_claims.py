@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from poregrain.campaign.publish import verdict
 from poregrain.paper import claims as C
 from poregrain.paper import paper_claims as P
+from poregrain.paper.publish import verdict
 
 
 def test_doctests() -> None:

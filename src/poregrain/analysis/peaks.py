@@ -1,7 +1,7 @@
 """Pore-pressure peaks and overpressure of a run (Goren et al. 2011, sections 5.1, 6.3).
 
 * :func:`block_means` — means of blocks of k rows, at most ``points`` of them (the blocks
-  of the published Fig. 8 curves, :func:`poregrain.plot.campaign.fig8_series`).
+  of the published Fig. 8 curves, :func:`poregrain.paper.figures.fig8_series`).
 * :func:`pressure_peaks` — the P̄ peak and trough, μ_a's peak, and P̄ in each half of the
   shear, all from the block means (Fig. 8; the P̄ peaks of section 5.1).
 * :func:`series_peaks` — the same from a published block-mean series
@@ -43,7 +43,7 @@ DIAMETER = 1e-3
 
 def block_means(values: np.ndarray, points: int = PEAK_POINTS) -> np.ndarray:
     """Means of consecutive blocks of k = ⌈n/points⌉ values (a trailing partial block is
-    dropped), as :func:`poregrain.plot.campaign.fig8_series` publishes them.
+    dropped), as :func:`poregrain.paper.figures.fig8_series` publishes them.
 
     Example:
         >>> block_means(np.arange(6.0), 3).tolist()

@@ -10,4 +10,9 @@ The generic pieces any study uses live elsewhere: the measures of one run in
 * :mod:`~poregrain.paper.claims` — the paper's claims judged on ensembles (their thresholds
   in :mod:`~poregrain.paper.claim_thresholds`, the rules of the paper's other statements in
   :mod:`~poregrain.paper.paper_claims`).
+* :mod:`~poregrain.paper.campaign` — the Table 1 campaign (``poregrain campaign table1``,
+  :mod:`~poregrain.paper.cli`) on the ensemble machinery; its report
+  (:mod:`~poregrain.paper.report`), its figures (:mod:`~poregrain.paper.figures`: Fig. 8,
+  Fig. 18 over the runs, Figs. 15d/16c), its published parts and their combined claims table
+  (:mod:`~poregrain.paper.publish`).
 """

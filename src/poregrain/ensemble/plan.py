@@ -1,14 +1,15 @@
-"""Planning a campaign: which presets, their configurations, and what each run folder needs.
+"""Planning an ensemble of runs: their configurations, and what each run folder needs.
 
-:data:`CAMPAIGNS` names the presets of a campaign; :func:`plan_configs` builds every run's
-configuration (realisations included) and :func:`plan_run` decides for one folder whether
-its run is finished (``"skip"``), continues from a checkpoint (``"resume"``) or starts
-(``"fresh"``), refusing a folder that holds another configuration. The sweep plans its
-runs with the same function.
+:func:`plan_configs` builds every run's configuration from presets (realisations
+included) and :func:`plan_run` decides for one folder whether its run is finished
+(``"skip"``), continues from a checkpoint (``"resume"``) or starts (``"fresh"``), refusing a
+folder that holds another configuration. The Table 1 campaign
+(:mod:`poregrain.paper.campaign`) and the sweep (:mod:`poregrain.ensemble.sweep`) plan their
+runs with these.
 
 Example:
-    >>> CAMPAIGNS["table1"][:3], SKIP, RESUME, FRESH
-    (('D1', 'D2', 'D3'), 'skip', 'resume', 'fresh')
+    >>> SKIP, RESUME, FRESH
+    ('skip', 'resume', 'fresh')
 """
 
 from __future__ import annotations
@@ -23,12 +24,7 @@ from poregrain.config import load_config
 from poregrain.errors import ConfigError
 from poregrain.write.checkpoint import list_checkpoints
 
-__all__ = ["CAMPAIGNS", "FRESH", "RESUME", "SKIP", "plan_configs", "plan_run"]
-
-#: Campaign name → presets, in the paper's order.
-CAMPAIGNS: dict[str, tuple[str, ...]] = {
-    "table1": tuple([f"D{i}" for i in range(1, 13)] + ["U13", "U14"]),
-}
+__all__ = ["FRESH", "RESUME", "SKIP", "plan_configs", "plan_run"]
 
 SKIP, RESUME, FRESH = "skip", "resume", "fresh"
 

@@ -1,5 +1,7 @@
 """Campaign runner: the Table 1 shear experiments of Goren et al. (2011), analysed and
-compared with the paper's claims: the ``poregrain campaign`` command.
+compared with the paper's claims: the ``poregrain campaign`` command
+(:func:`poregrain.paper.campaign.run_campaign`; with ``--combine``,
+:func:`poregrain.paper.publish.combine_published`).
 """
 
 from __future__ import annotations
@@ -9,24 +11,10 @@ import json
 import math
 import sys
 
-from poregrain.campaign.execute import run_campaign
-from poregrain.campaign.plan import CAMPAIGNS
+from poregrain.ensemble.cli import add_pool_arguments, exit_status
+from poregrain.paper.campaign import CAMPAIGNS, run_campaign
 
-__all__ = ["add_pool_arguments", "exit_status", "register"]
-
-
-def exit_status(failed: list[str]) -> int:
-    """1 after naming the failed runs on stderr, else 0 (campaign and sweep commands)."""
-    if failed:
-        print(f"failed runs: {', '.join(failed)} (see <run>/run.log)", file=sys.stderr)
-        return 1
-    return 0
-
-
-def add_pool_arguments(p: argparse.ArgumentParser) -> None:
-    """``--workers`` and ``--scheduler``: where the runs of a campaign or sweep run."""
-    p.add_argument("--workers", default="1", help="local processes (default 1)")
-    p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
+__all__ = ["register"]
 
 
 def _campaign_command(args: argparse.Namespace) -> int:
@@ -44,7 +32,7 @@ def _campaign_command(args: argparse.Namespace) -> int:
         except ValueError:
             raise ValueError(f"--workers must be a whole number, not {args.workers!r}") from None
         if args.combine:
-            from poregrain.campaign.publish import (
+            from poregrain.paper.publish import (
                 check_claims_doc,
                 combine_published,
                 fill_claims,

@@ -2,7 +2,7 @@
 
 :func:`write_report` reads each run's ``analysis.json``, judges the paper's claims on them
 (:func:`poregrain.paper.claims.evaluate_claims`), draws the campaign figures
-(:func:`poregrain.plot.campaign.campaign_figures`) and writes the tables: claims, and runs
+(:func:`poregrain.paper.figures.campaign_figures`) and writes the tables: claims, and runs
 with their wall time over all legs.
 """
 
@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from poregrain.campaign.legs import now, read_legs
+from poregrain.ensemble.legs import now, read_legs
 from poregrain.json_data import write_json
 from poregrain.paper.claims import (
     EQ34_TOLERANCE,
@@ -26,7 +26,7 @@ from poregrain.paper.claims import (
     _num,
     evaluate_claims,
 )
-from poregrain.plot.campaign import campaign_figures
+from poregrain.paper.figures import campaign_figures
 
 __all__ = ["write_report"]
 
@@ -50,7 +50,7 @@ def write_report(
 
     Args:
         out: campaign folder.
-        records: ``{preset: record}`` from the runs (:func:`poregrain.campaign.execute.run_one`).
+        records: ``{preset: record}`` from the runs (:func:`poregrain.ensemble.execute.run_one`).
         name: campaign name (title).
         analyze: read each run's ``analysis.json`` and evaluate the claims.
         settings: how the campaign was run (``duration``, ``overrides``), shown at the top.

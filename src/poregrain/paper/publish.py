@@ -8,7 +8,7 @@ claims again — ``report.md``, ``campaign.json``, every finished run's analysis
 summary fields the report uses (``analyses/<preset>_r<i>.json``) and the figures the report
 links, flattened into ``figures/``, and for the first realisation of each preset the curves
 of a Fig. 8 panel (``series/<preset>_r<i>.npz``: Φ̄, the windowed dΦ̄/dt, P̄, μ_a, as means
-of blocks of rows, at most `SERIES_POINTS`, :func:`poregrain.plot.campaign.fig8_series`) —
+of blocks of rows, at most `SERIES_POINTS`, :func:`poregrain.paper.figures.fig8_series`) —
 into a folder meant for the repository (the Table 1 ensemble's parts are under
 ``studies/table1/parts/``, e.g. ``studies/table1/parts/d9``).
 
@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from poregrain.campaign.legs import now
+from poregrain.ensemble.legs import now
 from poregrain.errors import ConfigError
 from poregrain.json_data import write_json
 from poregrain.paper.claims import evaluate_claims
@@ -206,9 +206,9 @@ def _run_order(run: str) -> tuple[str, int]:
 
 
 def _write_series(folder: Path, analysis: Mapping[str, Any], path: Path) -> None:
-    """The run's Fig. 8 curves (:func:`poregrain.plot.campaign.fig8_series`) as ``.npz``;
+    """The run's Fig. 8 curves (:func:`poregrain.paper.figures.fig8_series`) as ``.npz``;
     nothing if the run has no readable time series."""
-    from poregrain.plot.campaign import fig8_series
+    from poregrain.paper.figures import fig8_series
     from poregrain.write.readers import read_timeseries
 
     try:
@@ -296,7 +296,7 @@ def combine_published(
                 series.setdefault(run.split("/")[0], (run, path))
                 curves[run] = read_series(path)
     claims = evaluate_claims(analyses, curves)
-    from poregrain.plot.campaign import campaign_figures  # (matplotlib only when combining)
+    from poregrain.paper.figures import campaign_figures  # (matplotlib only when combining)
 
     dest.mkdir(parents=True, exist_ok=True)
     drained = {r: a for r, a in analyses.items() if (a.get("parameters") or {}).get("drained")}
@@ -304,7 +304,7 @@ def combine_published(
     # (the undrained figure needs the full time series, which a published part does not keep)
     pair = [series.get(name) for name in ("D3", "D9")]
     if all(pair):
-        from poregrain.plot.campaign import draw_fig8
+        from poregrain.paper.figures import draw_fig8
 
         columns = [(run, read_series(path)) for run, path in pair]
         figures.append(draw_fig8(dest / "figures" / "campaign_fig8.png", columns))
@@ -399,7 +399,7 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
 
 def _claims_table(claims: Sequence[Mapping[str, Any]]) -> list[str]:
     """The combined claims table's markdown lines: header, rule and one row per claim."""
-    from poregrain.campaign.report import _md
+    from poregrain.paper.report import _md
 
     lines = [CLAIMS_HEADER, "|---|---|---|---|---|---|"]
     for c in claims:

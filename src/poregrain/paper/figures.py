@@ -1,8 +1,8 @@
 """Figures of a campaign: Fig. 18-style slope vs k0, Fig. 15d/16c-style ΔP̄ vs −ΔΦ, Fig. 8
-of D3 and D9, and every run's μ_a and P̄ (written by :func:`poregrain.campaign.write_report`).
+of D3 and D9, and every run's μ_a and P̄ (written by :func:`poregrain.paper.report.write_report`).
 
 Example:
-    >>> from poregrain.plot.campaign import campaign_figures  # doctest: +SKIP
+    >>> from poregrain.paper.figures import campaign_figures  # doctest: +SKIP
     >>> campaign_figures(Path("campaign"), records, analyses)  # doctest: +SKIP
 """
 

@@ -1,126 +1,53 @@
-"""Executing a campaign: each run in a worker process (a local pool or Dask), then the report.
+"""The Table 1 campaign: the shear experiments of Goren et al. (2011), analysed and
+compared with the paper's claims (sections 5–6, model.md §8).
 
-:func:`run_campaign` plans every run (:mod:`poregrain.campaign.plan`), runs the ones not
-finished on a :class:`concurrent.futures.ProcessPoolExecutor` or the workers of a Dask
-cluster, each through :func:`poregrain.runner.run_case` and the run analysis, records each
-leg in ``<run>/campaign_legs.json`` and writes the report (:mod:`poregrain.campaign.report`).
-The sweep runs its runs on the same pools (:func:`run_pool`, :func:`run_dask`).
+:func:`run_campaign` runs each preset (default all of Table 1: D1…D12, U13, U14) as a
+separate process — a :class:`concurrent.futures.ProcessPoolExecutor` with ``workers``
+processes, or the workers of a Dask cluster when ``scheduler`` is an address (or a
+``distributed.Client``) — each into ``out/<preset>/`` through
+:func:`poregrain.runner.run_case` (``progress=False``), then analyses it
+(:func:`poregrain.analysis.run_analysis.write_analysis`).
+
+**Resuming.** Run the same command again after an interruption: a finished run
+(``summary.json`` with ``stop_reason == "stop_time"``) is not redone; an interrupted one
+continues from its newest checkpoint (``run_case(..., resume=True)``; checkpoints are written
+every ``run.checkpoint_interval`` seconds of wall time and on SIGINT/SIGTERM); one without a
+checkpoint starts again. A folder whose stored configuration differs from the requested
+one is refused before anything runs. The planning, the worker processes and the record of
+each leg are the generic ensemble machinery (:mod:`poregrain.ensemble`); what is the
+paper's here is the campaign's presets (:data:`CAMPAIGNS`) and its report
+(:mod:`poregrain.paper.report`: the claims of :mod:`poregrain.paper.claims`).
+
+Finally ``out/report.md`` (figures in ``out/figures/``, data in ``out/campaign.json``) holds
+the wall time per run, the figures (each run's time series, a Fig. 18-style slope plot, a
+Fig. 15d/16c-style plot) and the claims table: each claim with the paper's number, ours and
+whether it holds. A claim whose runs are missing is marked "not evaluated".
+
+CLI: ``poregrain campaign table1 --out DIR [--workers N] [--realisations N] [--duration S]
+[--presets D1,D2] [--scheduler ADDRESS] [--set KEY=VALUE] [--doc PATH]``.
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
-import math
 import os
 import sys
-import time
-import traceback
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from poregrain.campaign.legs import LEGS_FILE, append_leg, now, summary_fields
-from poregrain.campaign.plan import CAMPAIGNS, FRESH, RESUME, SKIP, plan_configs, plan_run
-from poregrain.campaign.report import write_report
+from poregrain.ensemble.execute import run_dask, run_pool
+from poregrain.ensemble.legs import summary_fields
+from poregrain.ensemble.plan import SKIP, plan_configs, plan_run
 from poregrain.errors import ConfigError
+from poregrain.paper.report import write_report
 
-__all__ = ["HELD", "LEGS_FILE", "run_campaign", "run_dask", "run_one", "run_pool"]
+__all__ = ["CAMPAIGNS", "run_campaign"]
 
-
-#: The action of a run whose folder another process holds: not run, said so (``held``).
-HELD = "held"
-
-#: Files of the campaign in a run folder, kept when a fresh run clears an earlier leg.
-CAMPAIGN_FILES = (LEGS_FILE, "run.log")
-
-
-def run_one(preset: str, config: Any, directory: str, action: str, analyze: bool) -> dict:
-    """Run (or resume) one preset into ``directory`` and analyse it; never raises.
-
-    Runs in a worker process (ProcessPoolExecutor or Dask): returns a plain record with
-    ``preset``, ``action``, ``stop_reason``, ``simulated_time`` [s], ``steps``,
-    ``wall_time_s`` (this leg's simulation, from summary.json), ``leg_wall_s`` (this leg,
-    with preparation and analysis) [s], ``error`` (None or one line).
-
-    The worker holds the run folder (:func:`poregrain.run_folder.hold_run_folder`) for the
-    whole leg, and plans the run again under the lock (:func:`plan_run`), so a run that
-    another worker finished meanwhile is skipped and one that another process is writing is
-    not touched: then ``action`` is ``"held"`` and ``held`` names the holder.
-    """
-    from poregrain.errors import RunFolderBusyError, StorageError
-    from poregrain.run_folder import hold_run_folder
-    from poregrain.runner import run_case
-
-    root = Path(directory)
-    log_path = root / "run.log"
-
-    def log(text: str) -> None:
-        with log_path.open("a") as fh:
-            fh.write(f"{now()} {text}\n")
-
-    t0 = time.perf_counter()
-    record: dict[str, Any] = {
-        "preset": preset,
-        "directory": str(root),
-        "action": action,
-        "started": now(),
-        "error": None,
-        "host": os.uname().nodename,
-        "pid": os.getpid(),
-    }
-    hold = contextlib.ExitStack()
-    try:
-        hold.enter_context(hold_run_folder(root, log))
-    except RunFolderBusyError as err:  # another process writes it: leave it alone
-        record["action"] = HELD
-        record["held"] = f"in use by {_holder(err)}; not run here"
-        record["leg_wall_s"] = time.perf_counter() - t0
-        summary_fields(record, root)
-        return record
-    except StorageError as err:
-        record["error"] = f"{type(err).__name__}: {err}".splitlines()[0]
-        record["leg_wall_s"] = time.perf_counter() - t0
-        return record
-    with hold:
-        try:
-            log(f"campaign: {action} {preset}")
-            now_planned = plan_run(root, config)  # under the lock: the folder as it is now
-            if now_planned != action:
-                log(f"campaign: planned {action}, now {now_planned} (the folder changed)")
-                action = record["action"] = now_planned
-            if action != SKIP:
-                (root / "summary.json").unlink(missing_ok=True)
-                run_case(
-                    config,
-                    root,
-                    resume=action == RESUME,
-                    overwrite=action == FRESH,
-                    keep=CAMPAIGN_FILES,
-                    progress=False,
-                    log=log,
-                )
-            summary_fields(record, root)
-            if analyze:
-                from poregrain.analysis.run_analysis import write_analysis
-
-                write_analysis(root)
-        except Exception as err:  # a failed run must not stop the campaign
-            record["error"] = f"{type(err).__name__}: {err}".splitlines()[0]
-            with contextlib.suppress(OSError):
-                log("campaign: failed\n" + traceback.format_exc())
-            summary_fields(record, root)
-        record["leg_wall_s"] = time.perf_counter() - t0
-        if action != SKIP:
-            with contextlib.suppress(OSError):
-                append_leg(root, record)
-    return record
-
-
-def _holder(err: Any) -> str:
-    from poregrain.run_folder import describe_holder
-
-    return describe_holder(getattr(err, "holder", {}) or {})
+#: Campaign name → presets, in the paper's order.
+CAMPAIGNS: dict[str, tuple[str, ...]] = {
+    "table1": tuple([f"D{i}" for i in range(1, 13)] + ["U13", "U14"]),
+}
 
 
 def run_campaign(
@@ -162,7 +89,7 @@ def run_campaign(
         report_only: run nothing; judge the runs already finished (the others are listed
             as ``"not finished"``) and write the report.
         publish: also copy the small results into this folder for committing
-            (:func:`poregrain.campaign.publish.publish_campaign`).
+            (:func:`poregrain.paper.publish.publish_campaign`).
         only: run (and report) just these of the planned runs, e.g. ``["D2/r3"]``: one
             realisation that an earlier part left unfinished, or a share of the campaign for
             another machine; the seeds stay those of the full plan.
@@ -238,7 +165,7 @@ def run_campaign(
     data = json.loads((root / "campaign.json").read_text())
     data["report"] = str(report)
     if publish is not None:
-        from poregrain.campaign.publish import publish_campaign
+        from poregrain.paper.publish import publish_campaign
 
         data["published"] = str(publish_campaign(root, publish))
     return data
@@ -278,54 +205,3 @@ def _skipped(preset: str, root: Path, analyze: bool) -> dict[str, Any]:
             except Exception as err:  # report, do not stop
                 record["error"] = f"analysis: {type(err).__name__}: {err}".splitlines()[0]
     return record
-
-
-def run_pool(jobs: list[tuple], workers: int) -> Iterable[dict[str, Any]]:
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    context = multiprocessing.get_context("spawn")  # no fork of a threaded parent
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context)
-    try:
-        futures = {pool.submit(run_one, *job): job for job in jobs}
-        for fut in as_completed(futures):
-            yield _result(fut, futures[fut])
-    except BaseException:
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
-
-
-def run_dask(jobs: list[tuple], scheduler: Any) -> Iterable[dict[str, Any]]:
-    from distributed import Client, as_completed
-
-    own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
-    try:
-        stamp = f"{time.time_ns():x}"
-        futures = {
-            client.submit(run_one, *job, key=f"poregrain-{job[0]}-{stamp}", pure=False): job
-            for job in jobs
-        }
-        for fut in as_completed(list(futures)):
-            yield _result(fut, futures[fut])
-    finally:
-        if own:
-            client.close()
-
-
-def _result(future: Any, job: tuple) -> dict[str, Any]:
-    """The record of a finished future; a crashed worker becomes an error record."""
-    try:
-        return future.result()
-    except Exception as err:
-        preset, _, directory, action, _ = job
-        rec = {
-            "preset": preset,
-            "directory": directory,
-            "action": action,
-            "error": f"worker failed: {type(err).__name__}: {err}".splitlines()[0],
-            "leg_wall_s": math.nan,
-        }
-        summary_fields(rec, Path(directory))
-        return rec

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from poregrain import sweep as sw
+from poregrain.ensemble import sweep as sw
 from poregrain.errors import ConfigError
 
 TINY = {

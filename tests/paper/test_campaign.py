@@ -9,10 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from poregrain import campaign
-from poregrain.campaign.legs import LEGS_FILE as LEGS
+from poregrain.ensemble import plan
+from poregrain.ensemble.legs import LEGS_FILE as LEGS
 from poregrain.errors import ConfigError
-from poregrain.paper.claims import PAPER_CLAIMS
+from poregrain.paper import cli as campaign_cli
+from poregrain.paper.campaign import run_campaign
+from poregrain.paper.claims import CLAIMS, PAPER_CLAIMS, evaluate_claims
 
 TINY = ("layer.rows=6", "run.output_interval=5e-5", "run.checkpoint_interval=0.05")
 DURATION = 0.002
@@ -26,7 +28,7 @@ def _quiet(text: str) -> None:
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("campaign") / "table1"
-    result = campaign.run_campaign(
+    result = run_campaign(
         "table1",
         out,
         workers=2,
@@ -57,7 +59,7 @@ def test_reduced_campaign(finished) -> None:
     assert "](../table1/figures/campaign_slope.png)" in doc
     assert doc.split("## Figures")[0] == report.split("## Figures")[0]
     data = json.loads((out / "campaign.json").read_text())
-    every = (*campaign.CLAIMS, *PAPER_CLAIMS)  # the seven and the paper's other statements
+    every = (*CLAIMS, *PAPER_CLAIMS)  # the seven and the paper's other statements
     assert {c["key"] for c in data["claims"]} == {c[0] for c in every}
     assert all(row["total_wall_s"] > 0 for row in data["table"])
     assert data["settings"]["duration"] == DURATION
@@ -74,9 +76,9 @@ def test_resume_after_interruption(finished) -> None:
     assert checkpoints, "checkpoint_interval=0.05 s should have left checkpoints"
     for extra in checkpoints[1:]:
         extra.unlink()
-    assert campaign.plan_run(out / "D1", _config("D1")) == campaign.SKIP
-    assert campaign.plan_run(u13, _config("U13")) == campaign.RESUME
-    result = campaign.run_campaign(
+    assert plan.plan_run(out / "D1", _config("D1")) == plan.SKIP
+    assert plan.plan_run(u13, _config("U13")) == plan.RESUME
+    result = run_campaign(
         "table1", out, workers=1, duration=DURATION, presets=PRESETS, overrides=TINY, log=_quiet
     )
     assert result["runs"]["D1"]["action"] == "skip"
@@ -84,7 +86,7 @@ def test_resume_after_interruption(finished) -> None:
     assert result["runs"]["U13"]["action"] == "resume"
     assert json.loads((u13 / "summary.json").read_text())["stop_reason"] == "stop_time"
     assert _rows(u13) == rows_before  # the resumed file is the uninterrupted one
-    legs = json.loads((u13 / campaign.LEGS_FILE).read_text())
+    legs = json.loads((u13 / LEGS).read_text())
     assert [leg["action"] for leg in legs] == ["fresh", "resume"]
 
 
@@ -96,17 +98,15 @@ def test_fresh_without_checkpoint_and_refused_mismatch(finished, tmp_path: Path)
     shutil.copytree(out / "D1", copy)
     (copy / "summary.json").unlink()
     shutil.rmtree(copy / "checkpoints")
-    assert campaign.plan_run(copy, _config("D1")) == campaign.FRESH
+    assert plan.plan_run(copy, _config("D1")) == plan.FRESH
     with pytest.raises(ConfigError, match="another configuration"):
-        campaign.plan_run(copy, _config("D1", duration=0.003))
+        plan.plan_run(copy, _config("D1", duration=0.003))
     with pytest.raises(ConfigError, match="another configuration"):
-        campaign.run_campaign(
-            "table1", out, duration=0.003, presets=["D1"], overrides=TINY, log=_quiet
-        )
+        run_campaign("table1", out, duration=0.003, presets=["D1"], overrides=TINY, log=_quiet)
 
 
 def _config(preset: str, duration: float = DURATION):
-    return campaign._config_for(preset, duration, TINY)
+    return plan._config_for(preset, duration, TINY)
 
 
 def _rows(run: Path) -> list[float]:
@@ -117,11 +117,11 @@ def _rows(run: Path) -> list[float]:
 
 def test_bad_arguments(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="unknown campaign"):
-        campaign.run_campaign("table2", tmp_path)
+        run_campaign("table2", tmp_path)
     with pytest.raises(ConfigError):
-        campaign.run_campaign("table1", tmp_path, presets=["D99"])
+        run_campaign("table1", tmp_path, presets=["D99"])
     with pytest.raises(ConfigError, match="workers"):
-        campaign.run_campaign("table1", tmp_path, workers=0, presets=["D1"])
+        run_campaign("table1", tmp_path, workers=0, presets=["D1"])
     assert not any(tmp_path.iterdir())  # refused before anything ran
 
 
@@ -160,7 +160,7 @@ def test_claims() -> None:
             undrained={"ratio": 0.8}, steady={"pressure_over_sigma_n": 0.97, "friction": 0.01}
         ),
     }
-    claims = {c["key"]: c for c in campaign.evaluate_claims(analyses)}
+    claims = {c["key"]: c for c in evaluate_claims(analyses)}
     assert claims["rate_not_porosity"]["holds"] == "no"  # D2's r is too weak
     assert "D2: r(P̄,dΦ/dt) -0.30" in claims["rate_not_porosity"]["ours"]
     assert claims["fig18_slope"]["holds"] == "no"  # D9 off by 3
@@ -170,13 +170,13 @@ def test_claims() -> None:
     assert claims["no_liquefaction_d1_d5"]["holds"] == "yes"
     assert claims["u13_hardening"]["holds"] == "yes"
     assert claims["u14_steady_liquefaction"]["holds"] == "yes"
-    none = campaign.evaluate_claims({})
+    none = evaluate_claims({})
     assert {c["holds"] for c in none} == {"not evaluated"}
 
 
 def test_cli_registration(tmp_path: Path, capsys) -> None:
     parser = argparse.ArgumentParser(prog="poregrain")
-    campaign.register(parser.add_subparsers(dest="command"))
+    campaign_cli.register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["campaign", "table1", "--out", str(tmp_path), "--duration", "-1"])
     assert args.func(args) == 2
     err = capsys.readouterr().err.strip()
@@ -192,7 +192,7 @@ def test_main_cli_knows_campaign() -> None:
     from poregrain.cli import build_parser
 
     args = build_parser().parse_args(["campaign", "table1", "--out", "x", "--workers", "3"])
-    assert args.func is campaign._campaign_command
+    assert args.func is campaign_cli._campaign_command
 
 
 @pytest.mark.slow  # a Dask cluster of worker processes (about 25 s); the sweep tests Dask too
@@ -201,7 +201,7 @@ def test_dask_local_cluster(tmp_path: Path) -> None:
     with distributed.LocalCluster(
         n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None
     ) as cluster:
-        result = campaign.run_campaign(
+        result = run_campaign(
             "table1",
             tmp_path / "dask",
             duration=DURATION,
@@ -225,7 +225,7 @@ def test_claims_on_ensembles_use_means_and_show_the_spread() -> None:
         runs[f"D12/r{i}"] = _analysis(liquefaction={"count": 1, "raw": {"count": 3}})
     runs["D3/r1"] = _analysis()
     runs["D3/r2"] = _analysis(liquefaction={"count": 1})
-    claims = {c["key"]: c for c in campaign.evaluate_claims(runs)}
+    claims = {c["key"]: c for c in evaluate_claims(runs)}
     rate = claims["rate_not_porosity"]
     assert rate["holds"] == "yes" and rate["realisations"]["D7"] == 3
     assert "D7 (n=3): r(P̄,dΦ/dt) -0.65 ± 0.06" in rate["ours"]
@@ -235,7 +235,7 @@ def test_claims_on_ensembles_use_means_and_show_the_spread() -> None:
     assert claims["no_liquefaction_d1_d5"]["holds"] == "no"
     runs["D11/r1"] = _analysis(liquefaction={"count": 0})
     runs["D11/r2"] = _analysis(liquefaction={"count": 0})
-    assert campaign.evaluate_claims(runs)[3]["holds"] == "no"  # D11 mean 0.67 < 1
+    assert evaluate_claims(runs)[3]["holds"] == "no"  # D11 mean 0.67 < 1
 
 
 def test_mean_se() -> None:
@@ -249,7 +249,7 @@ def test_mean_se() -> None:
 @pytest.mark.slow  # a campaign of its own (about 20 s): make slow
 def test_realisations_run_with_their_own_seeds(tmp_path: Path) -> None:
     out = tmp_path / "ens"
-    result = campaign.run_campaign(
+    result = run_campaign(
         "table1",
         out,
         workers=2,
@@ -268,22 +268,20 @@ def test_realisations_run_with_their_own_seeds(tmp_path: Path) -> None:
     claims = {c["key"]: c for c in result["claims"]}
     assert claims["fig18_slope"]["realisations"] == {"D1": 2}
     assert "D1 (n=2)" in claims["fig18_slope"]["ours"]
-    again = campaign.run_campaign(
+    again = run_campaign(
         "table1", out, duration=0.001, presets=["D1"], overrides=TINY, log=_quiet, realisations=2
     )
     assert {r["action"] for r in again["runs"].values()} == {"skip"}
     with pytest.raises(ConfigError, match="realisations"):
-        campaign.run_campaign("table1", out, presets=["D1"], realisations=0, log=_quiet)
+        run_campaign("table1", out, presets=["D1"], realisations=0, log=_quiet)
 
 
 def test_only_runs_the_named_realisation_with_its_planned_seed(tmp_path: Path) -> None:
     out = tmp_path / "part"
     with pytest.raises(ConfigError, match="D1/r3.*planned: D1/r1, D1/r2"):
-        campaign.run_campaign(
-            "table1", out, presets=["D1"], realisations=2, only=["D1/r3"], log=_quiet
-        )
+        run_campaign("table1", out, presets=["D1"], realisations=2, only=["D1/r3"], log=_quiet)
     assert not out.exists()  # refused before anything ran
-    result = campaign.run_campaign(
+    result = run_campaign(
         "table1",
         out,
         duration=0.001,
@@ -302,7 +300,7 @@ def test_only_runs_the_named_realisation_with_its_planned_seed(tmp_path: Path) -
 @pytest.mark.slow  # a campaign of its own with its figures (about 20 s): make slow
 def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None:
     out = tmp_path / "pair"
-    result = campaign.run_campaign(
+    result = run_campaign(
         "table1",
         out,
         workers=2,
@@ -320,7 +318,7 @@ def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None
         assert f"D9/figures/{name}" in report
         assert (tmp_path / "part" / "figures" / f"D9_figures_{name}").exists()
     # a published part keeps each preset's Fig. 8 curves, and a combined report draws Fig. 8
-    from poregrain.campaign.publish import combine_published, read_series
+    from poregrain.paper.publish import combine_published, read_series
 
     series = read_series(tmp_path / "part" / "series" / "D9.npz")
     assert set(series) == {"time", "porosity", "porosity_rate", "pressure_mean", "friction",
@@ -336,7 +334,7 @@ def test_report_draws_fig8_and_the_runs_analysis_figures(tmp_path: Path) -> None
 def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
     """Judge what is finished without running, publish it, combine published parts."""
     out, _ = finished
-    result = campaign.run_campaign(
+    result = run_campaign(
         "table1",
         out,
         duration=DURATION,
@@ -358,11 +356,11 @@ def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
     assert links and all((part_a / link).exists() for link in links)
 
     part_b = tmp_path / "runs_b"
-    campaign.run_campaign(
+    run_campaign(
         "table1", part_b, duration=0.001, presets=["D2"], overrides=TINY, log=_quiet,
         publish=tmp_path / "part_b",
     )  # fmt: skip
-    from poregrain.campaign.publish import combine_published
+    from poregrain.paper.publish import combine_published
 
     path = combine_published([part_a, tmp_path / "part_b"], tmp_path / "all")
     claims = {c["key"]: c for c in json.loads((path.parent / "claims.json").read_text())["claims"]}
@@ -396,7 +394,7 @@ def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
     assert len(rows) == 2
     assert f"no: superseded by {part_a}" in next(r for r in rows if f"| {legacy} |" in r)
     assert next(r for r in rows if f"| {part_a} |" in r).endswith("| analysis |")
-    from poregrain.campaign.publish import verdict
+    from poregrain.paper.publish import verdict
 
     full = {"holds": "yes", "runs": ["D1"], "missing": [], "realisations": {"D1": 3}}
     assert verdict(full) == "**yes**"
@@ -406,12 +404,12 @@ def test_report_only_publish_and_combine(finished, tmp_path: Path) -> None:
 
 def test_combine_fills_the_claims_table_of_a_doc(finished, tmp_path: Path, capsys) -> None:
     """``--combine … --doc`` replaces the table between the markers and keeps the rest."""
-    from poregrain.campaign.publish import CLAIMS_BEGIN, CLAIMS_END
     from poregrain.cli import main
+    from poregrain.paper.publish import CLAIMS_BEGIN, CLAIMS_END
 
     out, _ = finished
     part = tmp_path / "part"
-    campaign.run_campaign(
+    run_campaign(
         "table1", out, duration=DURATION, presets=list(PRESETS), overrides=TINY, log=_quiet,
         report_only=True, publish=part,
     )  # fmt: skip
@@ -431,7 +429,7 @@ def test_combine_fills_the_claims_table_of_a_doc(finished, tmp_path: Path, capsy
     report = (combined / "report.md").read_text().splitlines()
     assert table[0] == "| claim | runs | paper | ours | holds | judged |"
     assert table[1] == "|---|---|---|---|---|---|"
-    n_claims = len(campaign.CLAIMS) + len(PAPER_CLAIMS)
+    n_claims = len(CLAIMS) + len(PAPER_CLAIMS)
     assert all(row in report for row in table) and len(table) == 2 + n_claims  # header, rule
     bare = tmp_path / "bare.md"
     bare.write_text("no markers\n")
@@ -442,7 +440,7 @@ def test_combine_fills_the_claims_table_of_a_doc(finished, tmp_path: Path, capsy
 
 
 def test_trim_analysis_keeps_counts_and_the_first_events() -> None:
-    from poregrain.campaign.publish import MAX_EVENTS, trim_analysis
+    from poregrain.paper.publish import MAX_EVENTS, trim_analysis
 
     events = [{"start": float(i)} for i in range(3 * MAX_EVENTS)]
     liq = {"count": len(events), "events": events, "raw": {"count": 5, "events": events[:5]}}
@@ -465,7 +463,7 @@ def test_a_held_run_folder_is_skipped_and_said(tmp_path: Path) -> None:
     lock = acquire_run_folder(out / "D1")  # another process's run, as far as workers can tell
     messages: list[str] = []
     try:
-        result = campaign.run_campaign(
+        result = run_campaign(
             "table1",
             out,
             duration=1e-4,
@@ -494,7 +492,7 @@ def test_killed_campaign_rerun_runs_each_run_once(tmp_path: Path) -> None:
     Three runs on two workers: the third starts when a worker is free, so there is a run in
     progress after one finished (two runs started together also end together, each drawing
     its figures for seconds before its summary.json). The campaign runs in a subprocess
-    of its own process group, through :func:`campaign.run_campaign` as ``poregrain
+    of its own process group, through :func:`run_campaign` as ``poregrain
     campaign`` calls it, but without the run analysis (about 13 s a run of figures that have
     nothing to do with the locks)."""
     import os
@@ -505,7 +503,7 @@ def test_killed_campaign_rerun_runs_each_run_once(tmp_path: Path) -> None:
 
     out = tmp_path / "table1"
     code = (
-        "from poregrain.campaign import run_campaign; "
+        "from poregrain.paper.campaign import run_campaign; "
         f"run_campaign('table1', {str(out)!r}, workers=2, duration=0.001, presets=['U13'], "
         f"realisations=3, overrides={list(TINY)!r}, analyze=False)"
     )

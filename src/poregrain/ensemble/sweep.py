@@ -15,7 +15,7 @@ A sweep file (TOML)::
 did-you-mean messages —, and every value of every combination through
 :func:`poregrain.config.load_config`), then runs each combination and realisation into
 ``DIR/<name>/`` (e.g. ``normal_stress=1e6_r0``) on a local process pool or a Dask cluster,
-exactly as the campaign does (:func:`poregrain.campaign.plan_run`; finished runs are
+exactly as the campaign does (:func:`poregrain.ensemble.plan.plan_run`; finished runs are
 skipped, interrupted ones resume from their newest checkpoint), and writes ``DIR/sweep.nc``.
 
 ``sweep.nc`` (netCDF4 through h5netcdf; ``xarray.open_dataset("DIR/sweep.nc")``) is a
@@ -303,8 +303,8 @@ def run_sweep(
         ConfigError: an invalid sweep, or a run folder holding another configuration;
             raised before any run starts.
     """
-    from poregrain.campaign.execute import run_dask, run_pool
-    from poregrain.campaign.plan import SKIP, plan_run
+    from poregrain.ensemble.execute import run_dask, run_pool
+    from poregrain.ensemble.plan import SKIP, plan_run
 
     say = log or (lambda text: print(text, file=sys.stderr, flush=True))
     if not isinstance(sweep, Sweep):
@@ -378,7 +378,7 @@ def _events(root: Path, config: Any) -> float:
 
 def _record(root: Path, config: Any) -> dict[str, Any]:
     """Headline numbers of one run folder (NaN where missing)."""
-    from poregrain.campaign.legs import LEGS_FILE
+    from poregrain.ensemble.legs import LEGS_FILE
 
     nan = math.nan
     rec: dict[str, Any] = {
@@ -540,7 +540,7 @@ def _sweep_command(args: argparse.Namespace) -> int:
                 raise ValueError(f"--only must list run indices, not {args.only!r}") from None
         sweep = load_sweep(args.file)
         if args.dry_run:
-            from poregrain.campaign.plan import plan_run
+            from poregrain.ensemble.plan import plan_run
 
             for i, run in enumerate(sweep.runs):
                 action = plan_run(Path(args.out) / run.name, sweep.config(run))
@@ -561,14 +561,14 @@ def _sweep_command(args: argparse.Namespace) -> int:
     print(f"results: {Path(args.out) / SWEEP_FILE}")
     if waiting:
         print(f"unfinished runs (run the same command again to continue): {', '.join(waiting)}")
-    from poregrain.campaign.cli import exit_status
+    from poregrain.ensemble.cli import exit_status
 
     return exit_status(failed)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``sweep`` to the main parser's subcommands."""
-    from poregrain.campaign.cli import add_pool_arguments
+    from poregrain.ensemble.cli import add_pool_arguments
 
     p = subparsers.add_parser(
         "sweep",
