@@ -13,6 +13,13 @@ Static checks with :mod:`ast` over ``src/poregrain``; nothing is imported.
 * the core's layers (:data:`LAYERS`, docs/architecture.md "Layers") are one-way: a module of
   the core imports modules of its own layer or of a lower one, never of a higher layer and
   never a module outside the core (the core sits below everything else);
+* the core and the studies are apart (issue 28; docs/architecture.md, "The core and the
+  studies"): every module belongs to one of :data:`CORE` (the model and its parts, the
+  simulation, the configuration, the I/O), :data:`APPLICATION` (the runner, the CLI),
+  :data:`STUDIES` (analysis, plot, validation, ensemble, paper) or :data:`DEPRECATED`; a core
+  module imports only core modules; a study package imports none of the packages
+  :data:`APART` lists for it (the generic ensemble machinery nothing of the paper's); no
+  module imports a deprecated path;
 * no packed array (:data:`PACKED`: the per-pair constants, the grains' and the fluid's
   parameters, the wall state, the fluid's clock) is indexed by a number: its slots and
   columns are named (``pconst[p, PC_KN]``, ``rparams[RP_BETA]``, ``wall[W_Y_TOP]``);
@@ -44,6 +51,52 @@ LAYERS = (
     ("poregrain.model",),
     ("poregrain.preparation",),
 )
+#: The core (docs/architecture.md, "The core and the studies"): the layers above, the
+#: simulation and its scheduled operations, the configuration and the I/O. A module or a
+#: package; the package root ``poregrain`` (its ``__init__``, the user API) is one module.
+CORE = (
+    PACKAGE,
+    *(entry for layer in LAYERS for entry in layer),
+    "poregrain.simulation",
+    "poregrain.operations",
+    "poregrain.schedules",
+    "poregrain.clock",
+    "poregrain.write",
+    "poregrain.config",
+    "poregrain.json_data",
+    "poregrain.version",
+    "poregrain.kernel_cache",
+    "poregrain.provenance",
+    "poregrain.memory",
+    "poregrain.run_folder",
+)
+#: Above the core, below the studies: ``poregrain run`` as a function (the runner: the core's
+#: objects built from a configuration, run, summarised and drawn, ``plot.run``), the benchmark
+#: and the command line (it registers every study's command).
+APPLICATION = ("poregrain.runner", "poregrain.bench", "poregrain.cli")
+#: The studies: the measures and figures of a run, the validation setups, the generic
+#: ensemble machinery, and what is the paper's own (Table 1, its claims, the report).
+STUDIES = (
+    "poregrain.analysis",
+    "poregrain.plot",
+    "poregrain.validation",
+    "poregrain.ensemble",
+    "poregrain.paper",
+)
+#: Old import paths kept as deprecated re-exports (release 0.2.0's); nothing imports them.
+DEPRECATED = ("poregrain.campaign", "poregrain.sweep")
+#: Study package → the study packages it must not import.
+APART = {
+    "poregrain.analysis": ("poregrain.validation", "poregrain.ensemble", "poregrain.paper"),
+    "poregrain.plot": ("poregrain.validation", "poregrain.ensemble", "poregrain.paper"),
+    "poregrain.validation": (
+        "poregrain.analysis",
+        "poregrain.plot",
+        "poregrain.ensemble",
+        "poregrain.paper",
+    ),
+    "poregrain.ensemble": ("poregrain.validation", "poregrain.paper"),
+}
 
 
 def _modules() -> dict[str, Path]:
@@ -155,6 +208,41 @@ def layer_climbs(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
     return climbs
 
 
+def within(module: str, entries: tuple[str, ...]) -> bool:
+    """Whether ``module`` is one of ``entries`` or under one of them (the package root
+    ``poregrain`` counts as a module, not as the folder of every module)."""
+    return any(
+        module == e or (e != PACKAGE and module.startswith(e + ".")) for e in entries
+    )
+
+
+def part_of(module: str) -> str | None:
+    """Which part of the package ``module`` is in: ``"core"``, ``"application"``,
+    ``"studies"`` or ``"deprecated"``; None if no part holds it."""
+    for name, entries in (("core", CORE), ("application", APPLICATION), ("studies", STUDIES),
+                          ("deprecated", DEPRECATED)):  # fmt: skip
+        if within(module, entries):
+            return name
+    return None
+
+
+def apart_crossings(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """(importer, imported) for every import that crosses the line between the core and the
+    studies: a core module importing a module outside the core, a study package importing
+    one that :data:`APART` forbids it, any module importing a :data:`DEPRECATED` path."""
+    out = []
+    for module, targets in sorted(graph.items()):
+        for target in sorted(targets):
+            core_climbs = part_of(module) == "core" and part_of(target) != "core"
+            banned = any(
+                within(module, (study,)) and within(target, banned)
+                for study, banned in APART.items()
+            )
+            if core_climbs or banned or within(target, DEPRECATED):
+                out.append((module, target))
+    return out
+
+
 def numbered_slots(source: str) -> list[tuple[int, str]]:
     """(line, text) of every subscript of a :data:`PACKED` array (``x[...]`` or
     ``obj.x[...]``) with an integer literal among its indices."""
@@ -214,6 +302,22 @@ def test_the_core_layers_are_one_way() -> None:
     assert not climbs, f"imports that climb the core's layers ({LAYERS}): {climbs}"
 
 
+def test_every_module_is_in_one_part() -> None:
+    unplaced = [m for m in sorted(import_graph()) if part_of(m) is None]
+    assert not unplaced, f"modules in none of CORE, APPLICATION, STUDIES, DEPRECATED: {unplaced}"
+    overlap = [m for m in CORE if within(m, APPLICATION + STUDIES + DEPRECATED)]
+    assert not overlap, overlap
+
+
+def test_the_core_and_the_studies_are_apart() -> None:
+    crossings = apart_crossings(import_graph())
+    assert not crossings, (
+        "imports across the line between the core and the studies (a core module importing "
+        f"outside the core, a study package importing one APART forbids it, an import of a "
+        f"deprecated path): {crossings}"
+    )
+
+
 def test_no_packed_array_is_indexed_by_a_number() -> None:
     numbered = {}
     for path in sorted((SRC / PACKAGE).rglob("*.py")):
@@ -252,6 +356,25 @@ def test_the_checks_see_what_they_check() -> None:
         ("poregrain.grains.engine", "poregrain.walls.loading"),
         ("poregrain.model", "poregrain.preparation"),
         ("poregrain.model", "poregrain.write.hdf5"),
+    ]
+    # the parts: the root is one module; a climb out of the core, a study reaching another
+    # that APART forbids it and any use of a deprecated path are found
+    assert part_of(PACKAGE) == "core" and part_of("poregrain.write.hdf5") == "core"
+    assert part_of("poregrain.runner") == "application"
+    assert part_of("poregrain.paper.claims") == "studies" and part_of("poregrain.sweep")
+    assert part_of("poregrain.elsewhere") is None
+    fake = {
+        "poregrain.model": {"poregrain.state", "poregrain.plot.run"},
+        "poregrain.write.hdf5": {"poregrain.runner"},
+        "poregrain.ensemble.plan": {"poregrain.paper.claims", "poregrain.config"},
+        "poregrain.paper.report": {"poregrain.ensemble.legs", "poregrain.campaign"},
+        "poregrain.runner": {"poregrain.plot.run"},
+    }
+    assert apart_crossings(fake) == [
+        ("poregrain.ensemble.plan", "poregrain.paper.claims"),
+        ("poregrain.model", "poregrain.plot.run"),
+        ("poregrain.paper.report", "poregrain.campaign"),
+        ("poregrain.write.hdf5", "poregrain.runner"),
     ]
     src = "@njit\ndef f(a):\n pass\n@numba.njit(cache=True)\ndef g(a, b):\n pass\n"
     decorated = [
