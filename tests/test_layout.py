@@ -211,9 +211,7 @@ def layer_climbs(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
 def within(module: str, entries: tuple[str, ...]) -> bool:
     """Whether ``module`` is one of ``entries`` or under one of them (the package root
     ``poregrain`` counts as a module, not as the folder of every module)."""
-    return any(
-        module == e or (e != PACKAGE and module.startswith(e + ".")) for e in entries
-    )
+    return any(module == e or (e != PACKAGE and module.startswith(e + ".")) for e in entries)
 
 
 def part_of(module: str) -> str | None:
