@@ -8,19 +8,19 @@ claims again — ``report.md``, ``campaign.json``, every finished run's analysis
 summary fields the report uses (``analyses/<preset>_r<i>.json``) and the figures the report
 links, flattened into ``figures/``, and for the first realisation of each preset the curves
 of a Fig. 8 panel (``series/<preset>_r<i>.npz``: Φ̄, the windowed dΦ̄/dt, P̄, μ_a, as means
-of blocks of rows, at most `SERIES_POINTS`, :func:`poregrain.plot.campaign.fig8_series`) —
+of blocks of rows, at most `SERIES_POINTS`, :func:`poregrain.paper.figures.fig8_series`) —
 into a folder meant for the repository (the Table 1 ensemble's parts are under
 ``studies/table1/parts/``, e.g. ``studies/table1/parts/d9``).
 
 :func:`combine_published` then judges the claims once over all runs of several published
-folders (:func:`poregrain.analysis.claims.evaluate_claims`, the same rule as one campaign)
+folders (:func:`poregrain.paper.claims.evaluate_claims`, the same rule as one campaign)
 and writes one ``report.md`` and ``claims.json``, with the Fig. 18 slopes of every drained
 run and, once the parts hold D3 and D9 series, Fig. 8. A published folder written before
 analyses were published (it has ``campaign.json`` but no ``analyses/``) contributes its
 judged claim rows as they were: a claim none of whose runs has an analysis is carried over
 from the folder that judged it, and the report says so. The published series of every run
 are handed to the claims too: the P̄ peak claims read them where an analysis predates
-``pressure_peaks`` (:mod:`poregrain.analysis.claims`). Beside each verdict the report
+``pressure_peaks`` (:mod:`poregrain.paper.claims`). Beside each verdict the report
 shows its cause, from ``causes.toml`` in the report's folder (:data:`CAUSES`).
 
 CLI: ``poregrain campaign table1 --out RUNS --report-only --publish DEST`` (judge the
@@ -40,10 +40,10 @@ from typing import Any
 
 import numpy as np
 
-from poregrain.analysis.claims import evaluate_claims
-from poregrain.campaign.legs import now
+from poregrain.ensemble.legs import now
 from poregrain.errors import ConfigError
 from poregrain.json_data import write_json
+from poregrain.paper.claims import evaluate_claims
 
 __all__ = [
     "ANALYSES",
@@ -210,9 +210,9 @@ def _run_order(run: str) -> tuple[str, int]:
 
 
 def _write_series(folder: Path, analysis: Mapping[str, Any], path: Path) -> None:
-    """The run's Fig. 8 curves (:func:`poregrain.plot.campaign.fig8_series`) as ``.npz``;
+    """The run's Fig. 8 curves (:func:`poregrain.paper.figures.fig8_series`) as ``.npz``;
     nothing if the run has no readable time series."""
-    from poregrain.plot.campaign import fig8_series
+    from poregrain.paper.figures import fig8_series
     from poregrain.write.readers import read_timeseries
 
     try:
@@ -308,7 +308,7 @@ def combine_published(
                 curves[run] = read_series(path)
     claims = evaluate_claims(analyses, curves)
     causes = read_causes(dest)
-    from poregrain.plot.campaign import campaign_figures  # (matplotlib only when combining)
+    from poregrain.paper.figures import campaign_figures  # (matplotlib only when combining)
 
     dest.mkdir(parents=True, exist_ok=True)
     drained = {r: a for r, a in analyses.items() if (a.get("parameters") or {}).get("drained")}
@@ -316,7 +316,7 @@ def combine_published(
     # (the undrained figure needs the full time series, which a published part does not keep)
     pair = [series.get(name) for name in ("D3", "D9")]
     if all(pair):
-        from poregrain.plot.campaign import draw_fig8
+        from poregrain.paper.figures import draw_fig8
 
         columns = [(run, read_series(path)) for run, path in pair]
         figures.append(draw_fig8(dest / "figures" / "campaign_fig8.png", columns))
@@ -390,7 +390,7 @@ def _combined_lines(combined: Mapping[str, Any], dest: Path) -> list[str]:
         "from: "
         + ", ".join(f"[`{s}`]({_rel(s, dest)}/report.md)" for s in combined["sources"])
         + ". Each claim is judged by the same rule as in one campaign "
-        "(`poregrain.analysis.claims`) over every published run of its presets; with several "
+        "(`poregrain.paper.claims`) over every published run of its presets; with several "
         "realisations the numbers are mean ± standard error. A verdict counts only when "
         f"every preset of the claim has at least {MIN_REALISATIONS} realisations; until then "
         "it is marked partial. The *why* column is the measurement that shows each verdict "
@@ -421,7 +421,7 @@ def _claims_table(
     ``relink`` = (from, to): the links of the *why* column are relative to folder ``from``
     (the combined report's); they are rewritten relative to folder ``to``.
     """
-    from poregrain.campaign.report import _md
+    from poregrain.paper.report import _md
 
     lines = [CLAIMS_HEADER, "|---|---|---|---|---|---|---|"]
     for c in claims:
