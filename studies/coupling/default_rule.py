@@ -113,7 +113,10 @@ def decide(exact: dict, studies: list[dict]) -> dict:
     missing = [p for p in PRESETS if p not in b or not b[p]["complete"]]
     failed = [p for p, r in b.items() if r["complete"] and not r["passes"]]
     if failed:
-        verdict, default = f"the adjoint force fails (b) at {', '.join(failed)}", "central"
+        verdict = f"the adjoint force fails (b) at {', '.join(failed)}"
+        if not a["central"][0]:
+            verdict = f"neither force passes: the central force fails (a), {verdict}"
+        default = "central"
     elif missing:
         verdict, default = f"incomplete: (b) not yet judged at {', '.join(missing)}", "central"
     elif a["adjoint"][0]:
