@@ -373,49 +373,48 @@ PAPER_CLAIMS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
 )
 
 
+#: where each number a run contributes to a claim is in its analysis: claim → {name: path}
+METRIC_PATHS: dict[str, dict[str, tuple[str, ...]]] = {
+    "rate_not_porosity": {
+        "r_rate": ("correlations", "r_rate"),
+        "r_porosity": ("correlations", "r_porosity"),
+        "r_model": ("correlations", "r_rate_model"),
+        "coherence": ("transfer_function", "low_band", "coherence_mean"),
+    },
+    "fig18_slope": {
+        "ratio": ("extremum_slope", "ratio_eq36"),
+        "upper": ("extremum_slope", "ratio_eq36_upper"),
+        "mean_ratio": ("extremum_slope", "mean_ratio_eq36"),
+        "gain": ("transfer_function", "low_band", "gain_ratio_median"),
+    },
+    "eq34_undrained": {"ratio": ("undrained", "ratio"), "phi0": ("undrained", "phi_initial")},
+    "liquefaction": {
+        "count": ("liquefaction", "count"),
+        "raw": ("liquefaction", "raw", "count"),
+        "mu_min": ("liquefaction", "friction_min"),
+        "rejected_contacts": ("liquefaction", "rejected_contacts"),
+    },
+    "u13_hardening": {
+        "p_run": ("steady", "pressure_mean_run"),
+        "r": ("steady", "r_friction_pressure"),
+        "mu0": ("steady", "friction_initial"),
+        "mu_late": ("steady", "friction"),
+    },
+    "u14_steady_liquefaction": {
+        "share": ("steady", "pressure_over_sigma_n"),
+        "mu": ("steady", "friction"),
+        "contacts": ("steady", "contact_share"),
+        "phi0": ("parameters", "phi_initial"),
+    },
+}
+METRIC_PATHS["liquefaction_d11_d12"] = METRIC_PATHS["no_liquefaction_d1_d5"] = METRIC_PATHS.pop(
+    "liquefaction"
+)
+
+
 def _metric(key: str, a: Mapping[str, Any]) -> dict[str, float]:
-    """The numbers one run contributes to a claim."""
-    if key == "rate_not_porosity":
-        return {
-            "r_rate": _g(a, "correlations", "r_rate"),
-            "r_porosity": _g(a, "correlations", "r_porosity"),
-            "r_model": _g(a, "correlations", "r_rate_model"),
-            "coherence": _g(a, "transfer_function", "low_band", "coherence_mean"),
-        }
-    if key == "fig18_slope":
-        return {
-            "ratio": _g(a, "extremum_slope", "ratio_eq36"),
-            "upper": _g(a, "extremum_slope", "ratio_eq36_upper"),
-            "mean_ratio": _g(a, "extremum_slope", "mean_ratio_eq36"),
-            "gain": _g(a, "transfer_function", "low_band", "gain_ratio_median"),
-        }
-    if key == "eq34_undrained":
-        return {
-            "ratio": _g(a, "undrained", "ratio"),
-            "phi0": _g(a, "undrained", "phi_initial"),
-        }
-    if key in ("liquefaction_d11_d12", "no_liquefaction_d1_d5"):
-        return {
-            "count": _g(a, "liquefaction", "count"),
-            "raw": _g(a, "liquefaction", "raw", "count"),
-            "mu_min": _g(a, "liquefaction", "friction_min"),
-            "rejected_contacts": _g(a, "liquefaction", "rejected_contacts"),
-        }
-    if key == "u13_hardening":
-        return {
-            "p_run": _g(a, "steady", "pressure_mean_run"),
-            "r": _g(a, "steady", "r_friction_pressure"),
-            "mu0": _g(a, "steady", "friction_initial"),
-            "mu_late": _g(a, "steady", "friction"),
-        }
-    if key == "u14_steady_liquefaction":
-        return {
-            "share": _g(a, "steady", "pressure_over_sigma_n"),
-            "mu": _g(a, "steady", "friction"),
-            "contacts": _g(a, "steady", "contact_share"),
-            "phi0": _g(a, "parameters", "phi_initial"),
-        }
-    raise KeyError(key)
+    """The numbers one run contributes to a claim (`METRIC_PATHS`)."""
+    return {name: _g(a, *path) for name, path in METRIC_PATHS[key].items()}
 
 
 def _judge_run(key: str, run: str, m: Mapping[str, list[float]]) -> tuple[bool, str]:
