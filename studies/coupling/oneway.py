@@ -17,6 +17,8 @@ import json
 import math
 from pathlib import Path
 
+from poregrain.paper.claim_thresholds import mean_se
+
 #: the reading's thresholds (docs/physics.md), fixed before the replays
 SLOPE_LOW = 0.5  # a Fig. 18 slope below this is "below 1×"
 GAIN_BAND = 0.25  # the one-way transfer gain within this of 1: the one-way chain holds
@@ -40,19 +42,6 @@ def collect(folders: list[Path]) -> dict[str, dict[str, dict[str, float]]]:
             preset, real = path.stem.rsplit("_", 1)
             out.setdefault(preset, {})[real] = _measures(path)
     return out
-
-
-def mean_se(values: list[float]) -> tuple[float, float, int]:
-    """Mean, standard error of the mean and count (s.e. NaN for one value)."""
-    vals = [v for v in values if v is not None and math.isfinite(v)]
-    n = len(vals)
-    if n == 0:
-        return math.nan, math.nan, 0
-    m = sum(vals) / n
-    if n < 2:
-        return m, math.nan, n
-    var = sum((v - m) ** 2 for v in vals) / (n - 1)
-    return m, math.sqrt(var / n), n
 
 
 def reading(s1: tuple, s2: tuple, diff: tuple, g1: tuple) -> str:
