@@ -520,19 +520,14 @@ def _evaluate_paper_claims(
             ours, holds, counts = "—", "not evaluated", {}
         else:
             holds, ours, counts = judge_paper_claim(key, {r: values[r] for r in runs})
-        out.append(
-            {
-                "key": key,
-                "claim": claim,
-                "runs": list(runs),
-                "paper": paper,
-                "ours": ours,
-                "holds": holds,
-                "missing": missing,
-                "realisations": counts,
-            }
-        )
+        out.append(_record(key, claim, runs, paper, ours, holds, missing, counts))
     return out
+
+
+def _record(key, claim, runs, paper, ours, holds, missing, counts) -> dict[str, Any]:
+    """One judged claim as the reports store it."""
+    return {"key": key, "claim": claim, "runs": list(runs), "paper": paper, "ours": ours,
+            "holds": holds, "missing": missing, "realisations": counts}  # fmt: skip
 
 
 def _evaluate_claims(analyses: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -555,16 +550,6 @@ def _evaluate_claims(analyses: Mapping[str, Any]) -> list[dict[str, Any]]:
             ours, holds = "; ".join(parts), "yes" if ok else "no"
         else:
             ours, holds = "—", "not evaluated"
-        out.append(
-            {
-                "key": key,
-                "claim": claim,
-                "runs": list(runs),
-                "paper": paper,
-                "ours": ours,
-                "holds": holds,
-                "missing": missing,
-                "realisations": {r: len(v) for r, v in present.items()},
-            }
-        )
+        counts = {r: len(v) for r, v in present.items()}
+        out.append(_record(key, claim, runs, paper, ours, holds, missing, counts))
     return out
