@@ -190,3 +190,26 @@ def test_switching_between_team_and_two_region_kernels_keeps_the_forces(layer36)
     advance_with_threads(mixed, steps - steps // 2, threads=1)
     assert np.abs(mixed.state.position - ref.state.position).max() < 1e-12
     assert abs(mixed.wall[5] - ref.wall[5]) < 1e-6 * abs(ref.wall[5])
+
+
+def test_the_pressure_checks_name_the_cell_and_the_cause():
+    """A non-finite pore pressure, or one beyond the run's physical bound, stops the run with
+    an InstabilityError that names the grid cell, the step and the cause."""
+    import poregrain as pg
+    from poregrain.errors import InstabilityError
+
+    state, box, _ = pg.prepare_layer(12, 12, walls=pg.ShearWalls(2.4e6), seed=3)
+    model = pg.Model(state, box, pg.HertzMindlin(), pg.ShearWalls(2.4e6, 0.76),
+                     fluid=pg.PoreFluid(permeability_prefactor=4.6e-13))  # fmt: skip
+    model.fluid.check(model)  # a fresh field passes
+    P = model.fluid.field.pressure
+    P[3, 2] = np.nan
+    with pytest.raises(InstabilityError, match=r"not finite at grid cell \(row 3, column 2\)") as e:
+        model.fluid.check(model)
+    assert e.value.cell == (3, 2) and e.value.cause == "pressure"
+    P[3, 2] = 0.0
+    model.fluid.pressure_bound = 1e7
+    P[1, 4] = -2e7
+    with pytest.raises(InstabilityError, match=r"exceeds the physical bound") as e:
+        model.fluid.check(model)
+    assert e.value.cell == (1, 4)

@@ -219,31 +219,27 @@ class CoupledFluid:
         }
 
     def check(self, model) -> None:
-        from .errors import InstabilityError
-
         P = self.field.pressure
         if not np.isfinite(P).all():
             idx = np.argwhere(~np.isfinite(P))[0]
-            raise InstabilityError(
+            _pressure_failure(
                 f"pore pressure is not finite at grid cell (row {idx[0]}, column {idx[1]}) "
                 f"at step {model.steps}; likely cause: time step too large for the grain "
                 "contacts, which feeds NaN porosity to the fluid",
-                step=model.steps,
-                cell=(int(idx[0]), int(idx[1])),
-                cause="pressure",
+                model,
+                idx,
             )
         bound = self.pressure_bound
         if bound is not None:
             peak = float(np.abs(P).max())
             if peak > bound:
                 idx = np.unravel_index(int(np.abs(P).argmax()), P.shape)
-                raise InstabilityError(
+                _pressure_failure(
                     f"|P| = {peak:.3e} Pa at grid cell (row {idx[0]}, column {idx[1]}) exceeds "
                     f"the physical bound {bound:.3e} Pa at step {model.steps}; likely cause: "
                     "time step too large or a porosity collapse (grains overlapping)",
-                    step=model.steps,
-                    cell=(int(idx[0]), int(idx[1])),
-                    cause="pressure",
+                    model,
+                    idx,
                 )
 
     def describe(self) -> dict:
@@ -265,3 +261,12 @@ class CoupledFluid:
         self.field.set_state(state)  # (its iparams carry the sub-steps in use)
         dt = float(state["auto_dt"])
         self._auto_dt = None if not np.isfinite(dt) else dt
+
+
+def _pressure_failure(message: str, model, idx) -> None:
+    """Raise the instability of a pressure check at grid cell ``idx`` (row, column)."""
+    from .errors import InstabilityError
+
+    raise InstabilityError(
+        message, step=model.steps, cell=(int(idx[0]), int(idx[1])), cause="pressure"
+    )
