@@ -40,34 +40,16 @@ def plot_window_scan(result: Mapping[str, Any], ax: Any | None = None) -> Any:
     def as_float(key: str) -> np.ndarray:
         return _floats(scan, key)
 
-    ax.semilogx(
-        w, -as_float("r_rate"), "o-", color="tab:blue", ms=3, label=r"$-r(\bar P, d\Phi/dt)$"
-    )
-    ax.semilogx(
-        w,
-        as_float("extremum_ratio"),
-        "s-",
-        color="tab:red",
-        ms=3,
-        label=r"extremum slope / $\eta\zeta^2/2k_0$",
-    )
-    ax.semilogx(
-        w,
-        as_float("extremum_ratio_upper"),
-        "s:",
-        color="tab:red",
-        ms=2,
-        lw=0.8,
-        label="… / r² (upper bracket)",
-    )
-    ax.semilogx(
-        w,
-        as_float("mean_ratio"),
-        "^-",
-        color="tab:green",
-        ms=3,
-        label=r"$\bar P$ slope / $\eta\zeta^2/3k_0$",
-    )
+    curves = (  # (values, style, colour, marker size, line width, label)
+        (-as_float("r_rate"), "o-", "tab:blue", 3, None, r"$-r(\bar P, d\Phi/dt)$"),
+        (as_float("extremum_ratio"), "s-", "tab:red", 3, None,
+         r"extremum slope / $\eta\zeta^2/2k_0$"),
+        (as_float("extremum_ratio_upper"), "s:", "tab:red", 2, 0.8, "… / r² (upper bracket)"),
+        (as_float("mean_ratio"), "^-", "tab:green", 3, None,
+         r"$\bar P$ slope / $\eta\zeta^2/3k_0$"),
+    )  # fmt: skip
+    for values, style, colour, size, width, label in curves:
+        ax.semilogx(w, values, style, color=colour, ms=size, lw=width, label=label)
     ax.axhline(1.0, color="k", lw=0.6, ls="--")
     tau1 = scan.get("tau1")
     if tau1 is not None and math.isfinite(tau1):
