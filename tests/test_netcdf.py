@@ -14,7 +14,7 @@ import pytest
 
 from poregrain.write.hdf5 import read_snapshot, read_timeseries, snapshot_indices
 from poregrain.write.lammps import COLUMNS, export_lammps
-from poregrain.write.xarray_view import open_fields
+from poregrain.write.xarray_view import open_fields, open_run
 from test_hdf5 import make_run
 
 pytest.importorskip("h5netcdf")
@@ -147,6 +147,7 @@ def test_open_fields_reads_the_old_layout(tmp_path):
     assert np.isnan(ds.radius.values[0, 3])
     assert read_timeseries(tmp_path)["friction"].tolist() == [0.5, 0.6]
     assert read_snapshot(tmp_path, 1)["pressure"][0, 0] == 1.0
+    assert open_run(tmp_path).friction.values.tolist() == [0.5, 0.6]  # lazy, from /timeseries
 
 
 # ------------------------------------------------------------------ LAMMPS dump (OVITO)

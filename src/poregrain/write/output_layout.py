@@ -258,13 +258,6 @@ def _first_dim(dataset: Any) -> str | None:
     return scales[0].name.rsplit("/", 1)[-1]
 
 
-def _grouped_layout(file: Any) -> bool:
-    """Whether the file has the layout of format 1 (a ``/timeseries`` group)."""
-    return isinstance(file.get("timeseries", getlink=True), _h5py().HardLink) and isinstance(
-        file["timeseries"], _h5py().Group
-    )
-
-
 def _series_names(file: Any) -> list[str]:
     """Names of the root variables on the ``time`` dimension (``time`` first)."""
     h5py = _h5py()

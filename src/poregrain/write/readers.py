@@ -25,12 +25,11 @@ from poregrain.write.output_layout import (
     GRID_FIELDS,
     SNAPSHOT_DIM,
     _first_dim,
-    _grouped_layout,
     _h5py,
     _is_dimension_only,
     _plain_attrs,
-    _series_names,
 )
+from poregrain.write.upgrade import series_group
 
 __all__ = [
     "find_output",
@@ -121,12 +120,7 @@ def read_timeseries(path: str | os.PathLike, with_attrs: bool = False) -> dict[s
     arrays: dict[str, np.ndarray] = {}
     attrs: dict[str, dict[str, str]] = {}
     with open_for_reading(find_output(path)) as f:
-        if _grouped_layout(f):  # format 1
-            ts = f["timeseries"]
-            names = list(ts)
-        else:
-            ts = f
-            names = _series_names(f)
+        ts, names = series_group(f)
         order = [n for n in ("time", "iteration") if n in names]
         order += [n for n in names if n not in order]
         for name in order:

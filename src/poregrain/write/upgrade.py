@@ -31,9 +31,11 @@ everything older is upgraded here, once, where the file is read.
   ``poregrain.preparation.PREPARATION_VERSION``, so a file of another version is never
   found, and a file that cannot be read as today's layout is prepared again
   (:func:`poregrain.preparation.prepare_layer`).
-* **Output files** of the earlier layout (``format = "poregrain-output-1"``) are read by the
-  readers themselves (:mod:`poregrain.write.readers`, :mod:`poregrain.write.xarray_view`):
-  there the layout is a choice of HDF5 group, not a conversion of values.
+* **Output files** of the earlier layout (``format = "poregrain-output-1"``: the time series
+  in a ``/timeseries`` group, every snapshot field in its ``/snapshots/<k>`` group) are read
+  through :func:`is_format_1` and :func:`series_group`, which the readers
+  (:mod:`poregrain.write.readers`, :mod:`poregrain.write.xarray_view`) call: there the
+  layout is a choice of HDF5 group, not a conversion of values.
 
 Example:
     >>> import numpy as np
@@ -50,6 +52,7 @@ import numpy as np
 
 from poregrain.fluid import layout as K
 from poregrain.state import N_WALL
+from poregrain.write.output_layout import _h5py, _series_names
 
 __all__ = ["OLD_NODE_BLOCKS", "OLD_WORK_CLOCK", "upgrade_model_state"]
 
@@ -107,3 +110,20 @@ def upgrade_model_state(state: dict[str, Any]) -> dict[str, Any]:
         state = {k: v for k, v in state.items() if not k.startswith("fluid_")}
         state.update({f"fluid_{k}": v for k, v in fluid.items()})
     return state
+
+
+def is_format_1(file: Any) -> bool:
+    """Whether an open output file has the layout of ``poregrain-output-1`` (a
+    ``/timeseries`` group)."""
+    h5py = _h5py()
+    link = file.get("timeseries", getlink=True)
+    return isinstance(link, h5py.HardLink) and isinstance(file["timeseries"], h5py.Group)
+
+
+def series_group(file: Any) -> tuple[Any, list[str]]:
+    """The HDF5 group that holds an open output file's time series, and their names
+    (format 1: the ``/timeseries`` group; today: the root's variables on ``time``)."""
+    if is_format_1(file):
+        group = file["timeseries"]
+        return group, list(group)
+    return file, _series_names(file)

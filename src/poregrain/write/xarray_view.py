@@ -34,12 +34,11 @@ from poregrain.write.output_layout import (
     SNAPSHOT_DIM,
     UNITS,
     _first_dim,
-    _grouped_layout,
     _h5py,
     _plain_attrs,
-    _series_names,
 )
 from poregrain.write.readers import find_output, open_for_reading, read_metadata
+from poregrain.write.upgrade import is_format_1, series_group
 
 __all__ = ["ROWS_PER_CHUNK", "open_fields", "open_run"]
 
@@ -118,9 +117,7 @@ def open_run(directory: str | os.PathLike) -> Any:
     path = find_output(directory)
     data_vars: dict[str, Any] = {}
     with open_for_reading(path) as f:
-        grouped = _grouped_layout(f)
-        group = f["timeseries"] if grouped else f
-        names = list(group) if grouped else _series_names(f)
+        group, names = series_group(f)
         seconds = np.asarray(group["time"][()], dtype=float) if "time" in names else np.zeros(0)
         time_attrs = _attrs("time", _plain_attrs(group["time"]) if "time" in names else None)
         rows = len(seconds)
@@ -129,7 +126,7 @@ def open_run(directory: str | os.PathLike) -> Any:
         for name in order:
             stored = group[name]
             shape = (rows, *stored.shape[1:])
-            where = f"timeseries/{name}" if grouped else name
+            where = stored.name  # the path in the file (format 1: /timeseries/<name>)
             column = _Column(str(path), where, shape, stored.dtype)
             chunks = (max(1, min(rows, ROWS_PER_CHUNK)), *stored.shape[1:])
             array = da.from_array(column, chunks=chunks, name=False, asarray=False, lock=False)
@@ -239,7 +236,7 @@ def open_fields(directory: str | os.PathLike) -> Any:
         coords: dict[str, Any] = {"time": xr.Variable("time", times, attrs=_attrs("time"))}
         at_root = (
             bool(groups)
-            and not _grouped_layout(f)
+            and not is_format_1(f)
             and SNAPSHOT_DIM in f
             and len(f[SNAPSHOT_DIM]) >= len(groups)
         )
