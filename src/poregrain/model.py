@@ -181,6 +181,7 @@ class Model:
         ip[gp.I_N_BOTTOM] = s.n_bottom
         ip[gp.I_N_TOP] = s.n_top
         ip[gp.I_TOP_MODE] = self.walls.top_code
+        ip[gp.I_ROLLING] = int(c.rolling_friction > 0.0)
         self.rp = self.loading.pack(rp, ip)
         self.ip = ip
         if self.pairs.m:

@@ -33,6 +33,7 @@ from .parameters import (
     E_WORK_FLUID,
     E_WORK_GRAVITY,
     I_DAMPING,
+    I_ROLLING,
     PC_DAMPING,
     PC_KN,
     PC_KS,
@@ -95,7 +96,7 @@ def spring_stiffness_gain(ks, overlap, rate, dt, s):
 
 @njit(inline="always")
 def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, dt, out,
-                 energy, audit):  # fmt: skip
+                 energy, audit, rolling):  # fmt: skip
     """The pair loop: forces and torques of pairs ``lo:hi`` (Eqs. 4–7, `hertz_mindlin`) added
     into ``out`` (N, 3); updates their springs Δs. Returns (pairs overlapping beyond the
     limit, the last of them or -1). With ``audit`` (a constant at every call site: the
@@ -110,7 +111,9 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
     audit is a literal flag, not a test of ``energy``'s size inside the loop: the audit's
     stores in the loop body, even never taken, cost the pair loop ~5–10 % and the integration
     loop ~10× (measured on the bench layer), so each caller branches once and inlines a
-    loop with the audit compiled out."""
+    loop with the audit compiled out. ``rolling`` (a literal too, `I_ROLLING`) compiles the
+    rolling resistance's torque in: without it the loop is the paper's contact law alone
+    (measured: the torque term, even multiplied by μ_r = 0, cost the dry step ~10 %)."""
     mode = ip[I_DAMPING]
     length = rp[R_LENGTH]
     half = 0.5 * length
@@ -145,7 +148,9 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
             pconst[p, PC_DAMPING], mu, mode, dt,
         )  # fmt: skip
         w_rel = omega[i] - omega[j]
-        tr = rolling_torque(pconst[p, PC_ROLL], fn, w_rel)  # on i; −tr on j (0 without μ_r)
+        tr = 0.0
+        if rolling:  # on i; −tr on j
+            tr = rolling_torque(pconst[p, PC_ROLL], fn, w_rel)
         if audit:
             inv_r = 1.0 / math.sqrt(r2)
             dvx = vel[i, 0] - vel[j, 0]
@@ -165,8 +170,12 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
         out[i, 1] += fy
         out[j, 0] -= fx
         out[j, 1] -= fy
-        out[i, 2] += ri * ft + tr
-        out[j, 2] += rj * ft - tr
+        if rolling:
+            out[i, 2] += ri * ft + tr
+            out[j, 2] += rj * ft - tr
+        else:
+            out[i, 2] += ri * ft
+            out[j, 2] += rj * ft
     return flags, bad
 
 
@@ -176,12 +185,15 @@ def contact_forces(pos, vel, omega, pair_i, pair_j, spring, pconst, m, rp, ip, d
     """Serial contact forces and torques of all ``m`` pairs, accumulated into ``force``
     (N, 3), which the integrator leaves zeroed; the audit's dissipation into ``energy`` when
     it is not empty. Returns (status, pair)."""
-    if energy.shape[0] > 0:
+    if energy.shape[0] > 0:  # (the audit's variant has the rolling term: 0 without μ_r)
         flags, bad = block_forces(0, m, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
-                                  dt, force, energy, True)  # fmt: skip
+                                  dt, force, energy, True, True)  # fmt: skip
+    elif ip[I_ROLLING] != 0:
+        flags, bad = block_forces(0, m, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
+                                  dt, force, energy, False, True)  # fmt: skip
     else:
         flags, bad = block_forces(0, m, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip,
-                                  dt, force, energy, False)  # fmt: skip
+                                  dt, force, energy, False, False)  # fmt: skip
     if flags > 0:
         return OVERLAP, bad
     return OK, -1
@@ -195,9 +207,16 @@ def pair_forces_blocks(pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip, 
     nb = acc.shape[0]
     flags = 0
     no_audit = acc[0, 0, :0]  # an empty float view: the audit runs serial only
+    rolling = ip[I_ROLLING] != 0
     for b in prange(nb):
-        f, _ = block_forces(bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j, spring,
-                            pconst, rp, ip, dt, acc[b], no_audit, False)  # fmt: skip
+        if rolling:
+            f, _ = block_forces(bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j,
+                                spring, pconst, rp, ip, dt, acc[b], no_audit, False,
+                                True)  # fmt: skip
+        else:
+            f, _ = block_forces(bounds[b], bounds[b + 1], pos, vel, omega, pair_i, pair_j,
+                                spring, pconst, rp, ip, dt, acc[b], no_audit, False,
+                                False)  # fmt: skip
         flags += f
     if flags > 0:
         return OVERLAP, -1

@@ -66,7 +66,8 @@ I_N_TOP = 3
 I_TOP_MODE = 4
 I_LOADING = 5  # the loading kind (poregrain.walls.loading.KINDS)
 I_N_SEGMENTS = 6
-N_INT = 7
+I_ROLLING = 7  # 1 with rolling resistance (μ_r > 0): the pair loop's torque term compiled in
+N_INT = 8
 
 # pconst: per-pair constants (columns)
 PC_RADII = 0  # R_i + R_j [m]

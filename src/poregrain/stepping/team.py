@@ -62,6 +62,7 @@ from poregrain.grains.engine import OK, TEAM_FAIL
 from poregrain.grains.parameters import (
     I_N_BOTTOM,
     I_N_FREE,
+    I_ROLLING,
     R_HALF_SKIN2,
     R_LENGTH,
     R_Y_LOW,
@@ -98,9 +99,14 @@ def team_pairs(b, bounds, touch, pos, vel, omega, p, rp, ip, dt, acc, n_free, sl
         out[g, 1] = 0.0
         out[g, 2] = 0.0
     no_audit = out[0, :0]  # an empty float view: the energy audit runs serial only
-    flags, _ = engine.block_forces(bounds[b], bounds[b + 1], pos, vel, omega, p.pair_i,
-                                   p.pair_j, p.spring, p.pconst, rp, ip, dt, out,
-                                   no_audit, False)  # fmt: skip
+    if ip[I_ROLLING] != 0:
+        flags, _ = engine.block_forces(bounds[b], bounds[b + 1], pos, vel, omega, p.pair_i,
+                                       p.pair_j, p.spring, p.pconst, rp, ip, dt, out,
+                                       no_audit, False, True)  # fmt: skip
+    else:
+        flags, _ = engine.block_forces(bounds[b], bounds[b + 1], pos, vel, omega, p.pair_i,
+                                       p.pair_j, p.spring, p.pconst, rp, ip, dt, out,
+                                       no_audit, False, False)  # fmt: skip
     slots[b, 0] = flags
 
 
