@@ -79,19 +79,27 @@ def test_restitution_for_both_damping_readings(mode, capsys):
         assert e1 > 0.999 and e2 > 0.999
 
 
+R_ON_WALL = 0.5e-3  # radius of the grain resting on a wall grain [m]
+
+
+def _grain_on_wall_grain(contact, big: float, fn: float, length: float, y_top: float):
+    """A grain of radius `R_ON_WALL` resting on one huge wall grain of radius ``big`` [m] at
+    the middle of a box ``length`` [m] long, pressed on it by gravity with ``fn`` [N], at its
+    Hertz overlap."""
+    r = R_ON_WALL
+    mass = 2640 * 4 / 3 * math.pi * r**3
+    xi0 = (fn / (contact.normal_prefactor * math.sqrt(2 * r * big / (r + big)))) ** (2 / 3)
+    x = 0.5 * length
+    pos = [[x, big + r - xi0], [x, 0.0]]
+    return free_grains(pos, np.zeros((2, 2)), [r, big], length=length, n_bottom=1,
+                       contact=contact, gravity=(0.0, -fn / mass), y_top=y_top)  # fmt: skip
+
+
 def _grain_on_flat(push_ratio: float):
     """A grain on a (nearly flat) huge wall grain, loaded by gravity, pushed sideways."""
     contact = HertzMindlin(friction=0.5)
-    big = 0.05
-    r = 0.5e-3
-    mass = 2640 * 4 / 3 * math.pi * r**3
     fn = 0.5  # N
-    g = -fn / mass
-    xi0 = (fn / (contact.normal_prefactor * math.sqrt(2 * r * big / (r + big)))) ** (2 / 3)
-    pos = [[0.5, big + r - xi0], [0.5, 0.0]]
-    model = free_grains(
-        pos, np.zeros((2, 2)), [r, big], n_bottom=1, contact=contact, gravity=(0.0, g), y_top=0.2
-    )
+    model = _grain_on_wall_grain(contact, 0.05, fn, length=1.0, y_top=0.2)
     model.state.inv_inertia[0] = 0.0  # no rolling: a pure sliding test
     dt = model.stable_dt(stress=1e6) * 0.5
     model.advance(20000, dt)  # settle
@@ -152,14 +160,10 @@ def _rolling_disc(mu_r: float, v0: float, duration: float):
     the expected deceleration [m/s²])."""
     contact = HertzMindlin(friction=0.5, rolling_friction=mu_r)
     big = 10.0
-    r = 0.5e-3
+    r = R_ON_WALL
     mass = 2640 * 4 / 3 * math.pi * r**3
     fn = 0.05  # N
-    g = -fn / mass
-    xi0 = (fn / (contact.normal_prefactor * math.sqrt(2 * r * big / (r + big)))) ** (2 / 3)
-    pos = [[50.0, big + r - xi0], [50.0, 0.0]]
-    model = free_grains(pos, np.zeros((2, 2)), [r, big], length=100.0, n_bottom=1,
-                        contact=contact, gravity=(0.0, g), y_top=big + 0.1)  # fmt: skip
+    model = _grain_on_wall_grain(contact, big, fn, length=100.0, y_top=big + 0.1)
     dt = model.stable_dt(stress=1e6) * 0.5
     model.advance(20000, dt)  # settle on the wall grain
     model.state.velocity[0] = (v0, 0.0)
