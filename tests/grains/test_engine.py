@@ -70,14 +70,20 @@ def test_same_seed_same_trajectory(packed):
 
 
 @pytest.mark.threads
-def test_parallel_matches_serial_closely(packed):
+@pytest.mark.parametrize("rolling", [0.0, 0.1])
+def test_parallel_matches_serial_closely(packed, rolling):
+    """The threaded force kernels against the serial ones, with and without the rolling
+    resistance's torque (a contact term that only the spins see)."""
     state, box, _ = packed
     out = []
     for parallel in (False, True):
-        model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.76), parallel=parallel)
+        contact = HertzMindlin(rolling_friction=rolling)
+        model = Model(state.copy(), box, contact, ShearWalls(2.4e6, 0.76), parallel=parallel)
         model.advance(500, model.stable_dt())
-        out.append(model.state.position.copy())
-    assert np.allclose(out[0], out[1], rtol=0, atol=1e-12)
+        out.append((model.state.position.copy(), model.state.omega.copy()))
+    assert np.allclose(out[0][0], out[1][0], rtol=0, atol=1e-12)
+    scale = np.abs(out[0][1]).max()
+    assert np.allclose(out[0][1], out[1][1], rtol=0, atol=1e-9 * scale)
 
 
 def test_too_large_time_step_is_diagnosed(packed):
@@ -112,9 +118,10 @@ def test_bad_parameters_name_the_field():
         prepare_layer(24, 3, 1e-3, 2.4e6, use_cache=False)  # sigma_n is the walls' own
 
 
-def _sheared(packed, use_team, steps=3000, threads=None):
+def _sheared(packed, use_team, steps=3000, threads=None, rolling=0.0):
     state, box, _ = packed
-    model = Model(state.copy(), box, HertzMindlin(), ShearWalls(2.4e6, 0.76), parallel=True)
+    contact = HertzMindlin(rolling_friction=rolling)
+    model = Model(state.copy(), box, contact, ShearWalls(2.4e6, 0.76), parallel=True)
     model.use_team = use_team
     advance_with_threads(model, steps, threads)
     return model
@@ -122,10 +129,11 @@ def _sheared(packed, use_team, steps=3000, threads=None):
 
 @pytest.mark.threads
 @needs_threads
-def test_one_region_team_kernel_reproduces_two_region_kernel(packed):
+@pytest.mark.parametrize("rolling", [0.0, 0.1])
+def test_one_region_team_kernel_reproduces_two_region_kernel(packed, rolling):
     """Same blocks, same summation order: the spin-barrier kernel must give the same bits,
-    across neighbour-list rebuilds."""
-    team, blocks = _sheared(packed, True), _sheared(packed, False)
+    across neighbour-list rebuilds, with and without the rolling resistance."""
+    team, blocks = _sheared(packed, True, rolling=rolling), _sheared(packed, False, rolling=rolling)
     assert team.use_team and team.pairs.builds > 2
     assert team.pairs.builds == blocks.pairs.builds
     a, b = team.get_state(), blocks.get_state()
