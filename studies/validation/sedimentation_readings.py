@@ -20,10 +20,13 @@ cores or sessions; ``--table`` merges every JSON of the results folder::
 
     python studies/validation/sedimentation_readings.py --readings model --seeds 1,2,3
     python studies/validation/sedimentation_readings.py --readings printed --seeds 1,2,3
-    python studies/validation/sedimentation_readings.py --table
+    python studies/validation/sedimentation_readings.py --table --doc docs/reproduction.md
 
 Results: ``studies/validation/results/sedimentation/<reading>_s<seed>_<fraction>.json``
-(one run each, samples trimmed), ``studies/validation/results/sedimentation_readings.{json,md}``.
+(one run each, samples trimmed), ``studies/validation/results/sedimentation_readings.{json,md}``
+and the figure ``studies/validation/figures/sedimentation_readings.png``; ``--doc`` refills
+the table between the marker lines ``<!-- sedimentation readings: begin -->`` and ``…: end -->``
+of a page.
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ RESULTS = ROOT / "studies" / "validation" / "results"
 RUNS = RESULTS / "sedimentation"
 TOLERANCE = 0.15  # |mean bias| bound (SedimentationSetup.tolerance, committed before)
 RESOLVED = 2.0  # a bias is resolved beyond this many standard errors
+FIGURE = ROOT / "studies" / "validation" / "figures" / "sedimentation_readings.png"
+BEGIN, END = "<!-- sedimentation readings: begin -->", "<!-- sedimentation readings: end -->"
 
 
 def _run_path(reading: str, seed: int, fraction: float) -> Path:
@@ -162,12 +167,69 @@ def markdown(res: dict) -> str:
     return "\n".join(lines)
 
 
+def figure(res: dict, path: Path = FIGURE) -> Path:
+    """u_s/u_sed (mean ± s.e. over the packings) against 1 − Φ for each reading, and Eq. 25."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from poregrain.validation.sedimentation import eq25
+
+    fig, ax = plt.subplots(1, 2, figsize=(9.0, 3.6))
+    c = np.linspace(0.28, 0.62, 200)
+    ax[0].plot(c, eq25(c), "k-", lw=1, label="Eq. 25")
+    for (name, rd), mark in zip(res["readings"].items(), ("o", "s"), strict=False):
+        rows = rd["fractions"]
+        x = [r["solid_fraction"] for r in rows]
+        y = [r["ratio"] for r in rows]
+        se = [r["bias_se"] * r["theory"] for r in rows]
+        label = f"{name} (ρ_eff = {rd['rho_eff'].replace('rho', 'ρ')})"
+        ax[0].errorbar(x, y, yerr=se, fmt=mark, ms=4, capsize=2, label=label)
+        ax[1].errorbar(
+            x,
+            [100 * r["bias"] for r in rows],
+            yerr=[100 * r["bias_se"] for r in rows],
+            fmt=mark,
+            ms=4,
+            capsize=2,
+            label=name,
+        )
+    ax[0].set(xlabel="solid fraction 1 − Φ", ylabel="u_s / u_sed")
+    ax[0].legend(fontsize=8)
+    ax[1].axhline(0.0, color="k", lw=0.8)
+    for b in (-100 * TOLERANCE, 100 * TOLERANCE):
+        ax[1].axhline(b, color="0.6", lw=0.8, ls="--")
+    ax[1].set(xlabel="solid fraction 1 − Φ", ylabel="bias u_s/u_s(Eq. 25) − 1 [%]")
+    ax[1].legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def fill_doc(doc: Path, md: str) -> None:
+    """Replace the text between the page's marker lines with the tables (the title dropped,
+    each reading's heading as a bold line)."""
+    text = doc.read_text()
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{doc}: no marker lines {BEGIN!r} … {END!r}")
+    lines = []
+    for line in md.splitlines()[2:]:
+        lines.append(f"**{line[3:]}.**" if line.startswith("## ") else line)
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    doc.write_text(head + BEGIN + "\n" + "\n".join(lines).strip() + "\n" + END + tail)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--readings", default="model,printed", help="comma list of readings")
     p.add_argument("--seeds", default="1,2,3", help="comma list of lattice seeds")
     p.add_argument("--fractions", default=None, help="comma list of solid fractions (default all)")
     p.add_argument("--table", action="store_true", help="merge the results and write the table")
+    p.add_argument("--doc", default=None, help="with --table: refill this page's marker block")
     a = p.parse_args(argv)
     if a.table:
         res = table()
@@ -175,6 +237,10 @@ def main(argv: list[str] | None = None) -> int:
         md = markdown(res)
         (RESULTS / "sedimentation_readings.md").write_text(md)
         print(md)
+        print(f"wrote {figure(res)}")
+        if a.doc:
+            fill_doc(Path(a.doc), md)
+            print(f"refilled {a.doc}")
         return 0
     fr = None if a.fractions is None else [float(x) for x in a.fractions.split(",")]
     run(a.readings.split(","), [int(x) for x in a.seeds.split(",")], fr)
