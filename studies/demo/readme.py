@@ -7,7 +7,7 @@
 Given a run folder, the script keeps what the text quotes from its ``summary.json`` (the
 configuration's fingerprint, the seed, σ_n, the steady part's statistics of P̄, μ_a and the
 porosity) in ``studies/demo/summary.json``, which is committed; with ``--figures`` it also
-copies the run's time series and middle snapshot to ``docs/figures/demo_timeseries.png``
+copies the run's time series and middle snapshot to ``studies/demo/figures/demo_timeseries.png``
 and ``demo_snapshot.png``. Then it rewrites the lines between :data:`BEGIN` and :data:`END`
 in each of :data:`PAGES` from that summary (without a run folder: from the committed one).
 ``tests/test_demo_numbers.py`` checks the blocks against the committed summary and, with
@@ -29,7 +29,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 SUMMARY = HERE / "summary.json"
 PAGES = (ROOT / "README.md", ROOT / "docs" / "output.md")
-FIGURES = ROOT / "docs" / "figures"
+FIGURES = HERE / "figures"
 
 BEGIN = "<!-- demo numbers: begin (written by studies/demo/readme.py) -->"
 END = "<!-- demo numbers: end -->"
