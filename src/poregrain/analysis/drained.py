@@ -68,8 +68,8 @@ WINDOW_FACTOR = 2.7832
 #: which the contacts carry on average at most ``contact_share`` of σ_n. Version 2: the
 #: contacts' share is the smaller of the top wall's contact stress over σ_n and the layer's
 #: mean effective stress (σ_n − P̄)/σ_n — at a drained wall P = 0, so the wall contacts
-#: carry σ_n whatever happens inside (version 1 used the wall alone and could never fire
-#: in a drained layer; every claim is judged with version 2).
+#: carry σ_n whatever happens inside, so a share read at the wall alone never fires in a
+#: drained layer (every claim is judged with version 2).
 EVENT_CRITERION: dict[str, float] = {
     "friction": 0.0,
     "duration": 1e-4,

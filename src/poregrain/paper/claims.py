@@ -23,7 +23,7 @@ Beside each claim's numbers the measurement that explains a failure is shown: th
 regression-dilution bracket and the transfer-function gain for the slopes, the transfer
 coherence for the correlations, the raw μ_a ≤ 0 dips and the contacts' share for events.
 
-**Every other statement the paper makes about its Table 1 runs** (issue 26) is a claim of
+**Every other statement the paper makes about its Table 1 runs** is a claim of
 its own, :data:`PAPER_CLAIMS`, with the measure and threshold below, fixed before any of
 them was evaluated on the committed runs and not to be moved afterwards. Conventions:
 
@@ -241,7 +241,7 @@ CLAIMS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
 
 _D1_D10 = tuple(f"D{i}" for i in range(1, 11))
 
-#: The paper's other statements about its runs (issue 26): (key, claim, runs, paper's
+#: The paper's other statements about its runs: (key, claim, runs, paper's
 #: statement/number), judged by :func:`poregrain.paper.paper_claims.judge_paper_claim`.
 PAPER_CLAIMS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
     (

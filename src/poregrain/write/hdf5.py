@@ -25,7 +25,7 @@ tools open without poregrain::
 
 Row ``k`` of the ``snapshot_time`` variables belongs to group ``/snapshots/<k:06d>``.
 Files of the earlier layout (``format = "poregrain-output-1"``: groups ``/timeseries`` and
-``/snapshots`` holding every field) are still read by the readers here.
+``/snapshots`` holding every field) are read too, through :mod:`poregrain.write.upgrade`.
 
 Time-series rows are written in blocks of ``buffer_rows`` (and before every snapshot,
 checkpoint state, finalize and close), and the file is flushed after each block and
