@@ -17,6 +17,11 @@ does not say how; we:
    less than ``tolerance`` over the last chunk, and the kinetic energy per grain is below
    1e-9 of the elastic work scale; velocities and spins are then zeroed.
 
+``compaction = "fast"`` (preparation version 3, :func:`compact_fast`) compresses the loose
+lattice uniformly at a high speed, then sweeps it at 8 m/s and settles it with the same
+test; it takes 8-12x fewer steps for the 24x70 layer and its cost grows as the rows, not
+as their square (docs/physics.md, "Preparation").
+
 The ``"loose"`` variant (U14) then removes free grains that carry no load, the
 least-loaded first, until the layer reaches ``loose_porosity`` (default 0.2385, the
 paper's U14), or, with ``loose_rule = "contacts"``, those with fewer than
@@ -49,13 +54,21 @@ from .errors import ConfigError
 from .grains.hertz_mindlin import HertzMindlin
 from .grains.packing import layer_porosity, loose_packing
 from .model import Model
-from .state import W_Y_TOP, Box, GrainState
+from .state import W_V_TOP, W_Y_TOP, Box, GrainState
 from .walls.shear_walls import ShearWalls
 
 #: 2: masses and the layer thickness through the C library's pow
 #: (:mod:`poregrain.libm`), so that a seed prepares the same layer on every CPU; layers
 #: cached by version 1 on AVX-512 machines differ and are prepared again.
 PREPARATION_VERSION = 2
+
+#: The opt-in fast compaction (``compaction = "fast"``, :func:`compact_fast`): version 3 of
+#: the preparation, in the cache key with its name, so fast and standard packings never mix.
+FAST_PREPARATION_VERSION = 3
+
+#: ``prepare_layer``'s compactions: the default one (:func:`compact`, version 2) and the
+#: fast one (:func:`compact_fast`, version 3).
+COMPACTIONS = ("standard", "fast")
 
 
 def cache_dir(path: str | os.PathLike | None = None) -> Path:
@@ -208,6 +221,141 @@ def compact(
     }
 
 
+def _drag_for_speed(model: Model, normal_stress: float, speed: float, limit: float) -> float:
+    """A drag [1/s] under which half of σ_n can push all the free grains at ``speed``
+    [m/s]: ½ σ_n L_x h / (M_free · speed) (σ_n = ``normal_stress`` [Pa]), at most ``limit``
+    [1/s]."""
+    s = model.state
+    mass = float((1.0 / s.inv_mass[: s.n_free]).sum())
+    force = normal_stress * model.box.length * model.box.thickness
+    return min(float(limit), 0.5 * force / (mass * speed))
+
+
+def compact_fast(
+    state: GrainState,
+    box: Box,
+    contact: HertzMindlin,
+    walls: ShearWalls,
+    friction: float = 0.0,
+    drag: float = 2e4,
+    max_speed: float = 4.0,
+    fast_speed: float = 80.0,
+    slow_speed: float = 8.0,
+    slow_porosity: float = 0.30,
+    tolerance: float = 1e-5,
+    max_steps: int = 2_000_000,
+    chunk: int = 2000,
+    progress: Callable[[int, dict], None] | None = None,
+) -> dict:
+    """Compact ``state`` in place as :func:`compact` does, in fewer steps (preparation v3).
+
+    The loose lattice is compressed affinely instead of being swept up by the top wall: the
+    free grains start with the downward velocity of a uniform compression, ``fast_speed``
+    [m/s] at the top wall and zero at the bottom one, so that neighbours close their gaps
+    at ``fast_speed`` / rows instead of at the wall's speed. The phases:
+
+    1. *fast*: no drag and the top wall (``"compact"`` mode) capped at ``fast_speed``: the
+       grains fly ballistically (a uniform compression stays uniform) until their gaps
+       close and the layer's porosity reaches ``slow_porosity`` [-] (above any settled one);
+    2. *slow*: the grains' velocities scaled down by ``slow_speed / fast_speed``, the wall
+       capped at ``slow_speed`` [m/s], a drag under which half of σ_n can push all the
+       free grains at that speed (at most ``drag``), until the contacts carry 95 % of σ_n;
+    3. *settle*: :func:`compact`'s drag ``drag`` [1/s], cap ``max_speed`` [m/s] and settle
+       test (σ_n within 1 %, porosity change below ``tolerance`` per ``chunk`` steps,
+       kinetic energy per grain below 1e-9 of the elastic work scale), then velocities and
+       spins zeroed.
+
+    The fast and slow phases take steps in proportion to the rows (the wall moves at a set
+    speed over a height ∝ rows) and the settle phase a few thousand: the 24x70 layer
+    settles in 42 000 steps at 24 MPa (:func:`compact`: 326 000) and 44 000-50 000 at
+    2.4 MPa (572 000), 24x140 at 24 MPa in 76 000.
+
+    Returns a report dict as :func:`compact`'s, with the steps of each phase.
+    """
+    normal_stress = walls.normal_stress
+    base = replace(walls, shear_velocity=0.0, wall_mass=None, top="compact")
+    model = Model(
+        state,
+        box,
+        replace(contact, friction=friction),
+        replace(base, max_compaction_speed=fast_speed),
+        drag=0.0,
+    )
+    dt = model.stable_dt()
+    nf = state.n_free
+    mean_r = float(state.radius[:nf].mean())
+    energy_scale = normal_stress * box.thickness * (2 * mean_r) ** 2 * 1e-9 + 1e-300
+    grain_area = (
+        np.pi * (state.radius[:nf] ** 2).sum() + 0.5 * np.pi * (state.radius[nf:] ** 2).sum()
+    )
+    y_slow = box.y_bottom + grain_area / ((1.0 - slow_porosity) * box.length)
+    phases = {"fast": 0, "slow": 0, "settle": 0}
+    steps = 0
+
+    def run(n: int, phase: str) -> dict:
+        nonlocal steps
+        model.advance(n, dt)
+        steps += n
+        phases[phase] += n
+        d = model.diagnostics()
+        if progress is not None:
+            progress(steps, d)
+        return d
+
+    # 1. fast: a uniform compression at fast_speed
+    height = box.y_top - box.y_bottom
+    if box.y_top > y_slow:
+        model.set_drag(0.0)
+        state.velocity[:nf, 1] = -fast_speed * (state.position[:nf, 1] - box.y_bottom) / height
+        model.wall[W_V_TOP] = -fast_speed
+        while steps < max_steps and model.wall[W_Y_TOP] > y_slow:
+            left = (model.wall[W_Y_TOP] - y_slow) / (fast_speed * dt)
+            d = run(int(min(chunk, max(left, 1.0))) + 1, "fast")
+            if d["normal_stress"] > 0.95 * normal_stress:
+                break  # jammed above y_slow
+        # 2. slow: the same compression at max_speed
+        scale = slow_speed / fast_speed
+        state.velocity[:nf] *= scale
+        model.wall[W_V_TOP] *= scale
+    model.set_walls(replace(base, max_compaction_speed=slow_speed))
+    model.set_drag(_drag_for_speed(model, normal_stress, slow_speed, drag))
+    while steps < max_steps:
+        d = run(chunk, "slow")
+        if d["normal_stress"] > 0.95 * normal_stress:
+            break
+    # 3. settle as compact() does
+    model.set_walls(replace(base, max_compaction_speed=max_speed))
+    model.set_drag(drag)
+    last = None
+    settled = False
+    while steps < max_steps:
+        d = run(chunk, "settle")
+        phi = d["porosity"]
+        balance = abs(d["normal_stress"] / normal_stress - 1.0) if normal_stress > 0 else 0.0
+        if (
+            last is not None
+            and abs(phi - last) < tolerance
+            and balance < 0.01
+            and d["kinetic_energy"] / max(nf, 1) < energy_scale
+        ):
+            settled = True
+            break
+        last = phi
+    state.velocity[:] = 0.0
+    state.omega[:] = 0.0
+    pairs = model.pairs.get_state()
+    state.contacts = {k: pairs[k] for k in ("pair_i", "pair_j", "pair_spring")}
+    box.y_top = float(model.wall[W_Y_TOP])
+    return {
+        "steps": steps,
+        "dt": dt,
+        "settled": settled,
+        "porosity": layer_porosity(state, box),
+        "contact_normal_stress": float(model.diagnostics()["normal_stress"]),
+        "phase_steps": phases,
+    }
+
+
 def _touching(state: GrainState, box: Box, contact: HertzMindlin) -> tuple[np.ndarray, np.ndarray]:
     """(pairs (M, 2), normal force (M,) [N]) of the touching pairs of a layer at rest."""
     pairs, fn, _ = Model(state, box, contact, ShearWalls(shear_velocity=0.0)).contact_forces()
@@ -317,6 +465,7 @@ def prepare_layer(
     rattler_contacts: int = 3,
     loose_rule: str = "least_loaded",
     loose_porosity: float = 0.2385,
+    compaction: str = "standard",
     cache: str | os.PathLike | None = None,
     use_cache: bool = True,
     progress: Callable[[int, dict], None] | None = None,
@@ -340,6 +489,10 @@ def prepare_layer(
             grains until ``loose_porosity``, :func:`remove_least_loaded`) or
             ``"contacts"`` (by contact count, ``rattler_contacts``).
         loose_porosity: the ``"least_loaded"`` rule's target 2D porosity [-].
+        compaction: ``"standard"`` (:func:`compact`, preparation version 2, the packings
+            of every committed result) or ``"fast"`` (:func:`compact_fast`, version 3: a
+            uniform compression of the loose lattice, 8-12x fewer steps for the 24x70
+            layer; other packings of the same seed's grains, cached apart).
         cache: cache directory (default ``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
         use_cache: read/write the cache.
         progress: ``progress(steps, diagnostics)`` after each chunk.
@@ -373,8 +526,10 @@ def prepare_layer(
     require_choice("layer.preparation", preparation, ("dense", "loose"))
     require_choice("layer.loose_rule", loose_rule, ("least_loaded", "contacts"))
     require("layer.loose_porosity", loose_porosity, 0.0 < loose_porosity < 1.0, "in (0, 1)")
+    require_choice("layer.compaction", compaction, COMPACTIONS)
+    fast = compaction == "fast"
     params = {
-        "version": PREPARATION_VERSION,
+        "version": FAST_PREPARATION_VERSION if fast else PREPARATION_VERSION,
         "columns": columns,
         "rows": rows,
         "diameter": diameter,
@@ -383,6 +538,8 @@ def prepare_layer(
         "friction": friction,
         "material": asdict(replace(contact, friction=0.0)),
     }
+    if fast:  # the standard key stays as it was: its cached layers stay valid
+        params["compaction"] = compaction
     path = cache_dir(cache) / f"layer_{columns}x{rows}_{_key(params)}.npz"
     # concurrent preparers of one layer: the first computes it, the others wait and read
     with _cache_lock(path) if use_cache else contextlib.nullcontext():
@@ -391,7 +548,10 @@ def prepare_layer(
             state, box, report = cached
         else:
             state, box = loose_packing(columns, rows, diameter, seed, contact.density)
-            report = compact(state, box, contact, walls, friction, progress=progress)
+            squeeze = compact_fast if fast else compact
+            report = squeeze(state, box, contact, walls, friction, progress=progress)
+            if fast:
+                report["compaction"] = compaction
             if not report["settled"]:
                 raise ConfigError(
                     f"the {columns}x{rows} layer did not settle under sigma_n = "
