@@ -188,6 +188,7 @@ def build_model(
         rattler_contacts=lay["rattler_contacts"],
         loose_rule=lay["loose_rule"],
         loose_porosity=lay["loose_porosity"],
+        compaction=lay["compaction"],
         cache=lay["packing_cache"] or None,
     )
     report["seconds"] = time.perf_counter() - t0
