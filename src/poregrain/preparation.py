@@ -19,8 +19,8 @@ does not say how; we:
 
 ``compaction = "fast"`` (preparation version 3, :func:`compact_fast`) compresses the loose
 lattice uniformly at a high speed, then sweeps it at 8 m/s and settles it with the same
-test; it takes 8-12x fewer steps for the 24x70 layer and its cost grows as the rows, not
-as their square (docs/physics.md, "Preparation").
+test; it takes 6x (24 MPa) to 14x (2.4 MPa) fewer steps for the 24x70 layer and its
+cost grows as the rows, not as their square (docs/physics.md, "Preparation").
 
 The ``"loose"`` variant (U14) then removes free grains that carry no load, the
 least-loaded first, until the layer reaches ``loose_porosity`` (default 0.2385, the
@@ -237,7 +237,7 @@ def compact_fast(
     contact: HertzMindlin,
     walls: ShearWalls,
     friction: float = 0.0,
-    drag: float = 2e4,
+    drag: float = 5e3,
     max_speed: float = 4.0,
     fast_speed: float = 80.0,
     slow_speed: float = 8.0,
@@ -260,15 +260,16 @@ def compact_fast(
     2. *slow*: the grains' velocities scaled down by ``slow_speed / fast_speed``, the wall
        capped at ``slow_speed`` [m/s], a drag under which half of σ_n can push all the
        free grains at that speed (at most ``drag``), until the contacts carry 95 % of σ_n;
-    3. *settle*: :func:`compact`'s drag ``drag`` [1/s], cap ``max_speed`` [m/s] and settle
-       test (σ_n within 1 %, porosity change below ``tolerance`` per ``chunk`` steps,
-       kinetic energy per grain below 1e-9 of the elastic work scale), then velocities and
-       spins zeroed.
+    3. *settle*: drag ``drag`` [1/s] (a quarter of :func:`compact`'s: a tall layer creeps
+       to its settled porosity sooner under less drag), the cap ``max_speed`` [m/s] and
+       :func:`compact`'s settle test (σ_n within 1 %, porosity change below ``tolerance``
+       per ``chunk`` steps, kinetic energy per grain below 1e-9 of the elastic work scale),
+       then velocities and spins zeroed.
 
     The fast and slow phases take steps in proportion to the rows (the wall moves at a set
-    speed over a height ∝ rows) and the settle phase a few thousand: the 24x70 layer
-    settles in 42 000 steps at 24 MPa (:func:`compact`: 326 000) and 44 000-50 000 at
-    2.4 MPa (572 000), 24x140 at 24 MPa in 76 000.
+    speed over a height ∝ rows), the settle phase 10 000-30 000: the 24x70 layer settles in
+    52 000-56 000 steps at 24 MPa (:func:`compact`: 326 000) and 40 000-44 000 at 2.4 MPa
+    (572 000), the 24x280 layer at 2.4 MPa in 116 000.
 
     Returns a report dict as :func:`compact`'s, with the steps of each phase.
     """
@@ -491,7 +492,7 @@ def prepare_layer(
         loose_porosity: the ``"least_loaded"`` rule's target 2D porosity [-].
         compaction: ``"standard"`` (:func:`compact`, preparation version 2, the packings
             of every committed result) or ``"fast"`` (:func:`compact_fast`, version 3: a
-            uniform compression of the loose lattice, 8-12x fewer steps for the 24x70
+            uniform compression of the loose lattice, 6-14x fewer steps for the 24x70
             layer; other packings of the same seed's grains, cached apart).
         cache: cache directory (default ``POREGRAIN_CACHE`` or ``~/.cache/poregrain``).
         use_cache: read/write the cache.

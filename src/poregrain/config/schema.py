@@ -155,7 +155,7 @@ _LAYER = TableSchema(
             "standard",
             "how the loose lattice is compacted: standard (preparation version 2, the wall "
             "sweeps it at 4 m/s; every committed result) or fast (version 3: a uniform "
-            "compression, then an 8 m/s sweep and the same settle test; 8-12x fewer steps "
+            "compression, then an 8 m/s sweep and the same settle test; 6-14x fewer steps "
             "for 24x70, steps growing as the rows; other packings of the same grains)",
             choices=("standard", "fast"),
         ),
