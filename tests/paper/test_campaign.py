@@ -540,7 +540,9 @@ def test_killed_campaign_rerun_runs_each_run_once(tmp_path: Path) -> None:
     its figures for seconds before its summary.json). The campaign runs in a subprocess
     of its own process group, through :func:`run_campaign` as ``poregrain
     campaign`` calls it, but without the run analysis (about 13 s a run of figures that have
-    nothing to do with the locks)."""
+    nothing to do with the locks). Each run is 3 ms of shear, long enough that the last one
+    is still stepping, with a checkpoint, when the second has released its lock, also when
+    pytest-xdist workers load the machine (at 1 ms the window could close unseen)."""
     import os
     import signal
     import subprocess
@@ -550,7 +552,7 @@ def test_killed_campaign_rerun_runs_each_run_once(tmp_path: Path) -> None:
     out = tmp_path / "table1"
     code = (
         "from poregrain.paper.campaign import run_campaign; "
-        f"run_campaign('table1', {str(out)!r}, workers=2, duration=0.001, presets=['U13'], "
+        f"run_campaign('table1', {str(out)!r}, workers=2, duration=0.003, presets=['U13'], "
         f"realisations=3, overrides={list(TINY)!r}, analyze=False)"
     )
 
