@@ -159,3 +159,73 @@ def test_default_rule_follows_physics_md() -> None:
     assert rule.decide(exact, split)["default"] == "adjoint"
     with pytest.raises(ValueError, match="twice"):
         rule.decide(exact, stable + [_refine_study("D12", coarse, noise)])
+
+
+def test_width_study_measures_a_sweep(sweep: Path, tmp_path: Path) -> None:
+    """studies/width/width.py measures the runs a sweep writes and assembles its report."""
+    width = _script("width", "width.py")
+    (run,) = [p for p in sorted(sweep.iterdir()) if p.name.endswith("central_r0")]
+    rec = width.measure_run(run, t_from=0.001)
+    assert rec["columns"] == 24 and rec["seed"] == 1 and rec["fluid"]
+    assert math.isfinite(rec["pmean_std"]) and rec["pmean_std"] > 0
+    # the decades hold the variance of P̄ above 10 Hz (the segment is 0.05 s: none here)
+    assert len(rec["spectrum"]["power"]) == len(width.DECADES)
+    c = rec["correlation"]
+    assert c["snapshots"] >= 1 and c["c"][0] == 1.0 and 0 < c["xi"] <= c["half_period"]
+    snap = rec["peak_snapshot"]
+    assert np.asarray(snap["pressure"]).shape == (len(snap["grid_y"]), len(snap["grid_x"]))
+    folder = tmp_path / "d12_width"
+    folder.mkdir()
+    (folder / "a.json").write_text(json.dumps(rec))
+    out = width.report(tmp_path, figure_folder=None)
+    (v,) = out["d12_width"]["verdicts"][:1]
+    assert v["verdict"] == "incomplete"  # one width, one packing
+    assert "No runs measured yet" in (tmp_path / "width.md").read_text()  # D11, stress
+
+
+def _width_runs(rates: dict[int, list[float]], stds: dict[int, list[float]]) -> list[dict]:
+    return [{"columns": w, "events_per_s": r, "pmean_std": s, "seed": i}
+            for w in rates for i, (r, s) in enumerate(zip(rates[w], stds[w]))]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("r96", "std96", "verdict"),
+    [
+        ([0.0, 0.0, 2.0, 0.0, 0.0], [0.3, 0.31, 0.29, 0.3, 0.3], "finite-size effect"),
+        ([0.0, 0.0, 2.0, 0.0, 0.0], [0.6, 0.61, 0.59, 0.6, 0.6], "undecided"),  # std flat
+        ([20.0, 16.0, 24.0, 18.0, 22.0], [0.6, 0.61, 0.59, 0.6, 0.6], "survives the width"),
+        ([0.0, 0.0, 2.0, 0.0], [0.3, 0.31, 0.29, 0.3], "incomplete"),  # 4 packings
+    ],
+)
+def test_width_rule_follows_the_readme(r96, std96, verdict) -> None:
+    """The width study's rule (studies/width/README.md) on synthetic runs."""
+    width = _script("width", "width.py")
+    rates = {24: [10.0, 8.0, 12.0, 9.0, 11.0], 48: [4.0] * 5, 96: r96}
+    stds = {24: [0.6, 0.62, 0.58, 0.6, 0.6], 48: [0.42] * 5, 96: std96}
+    stds[48] = [0.42, 0.43, 0.41, 0.42, 0.42] if std96[0] < 0.5 else [0.6] * 5
+    v = width.verdict(_width_runs(rates, stds))
+    assert v["verdict"] == verdict
+    if verdict != "incomplete":
+        x = np.log([w for w in rates for _ in rates[w]])
+        y = np.log([s for w in stds for s in stds[w]])
+        assert v["slope"] == pytest.approx(np.polyfit(x, y, 1)[0])
+
+
+@pytest.mark.parametrize(
+    ("dry", "drained", "verdict"),
+    [
+        ([0.5, 0.52, 0.48, 0.51, 0.49], [0.3, 0.33, 0.29, 0.31, 0.3], "brings the runaway forward"),
+        ([0.5, 0.52, 0.48, 0.51, 0.49], [0.6, 0.63, 0.59, 0.61, 0.6], "delays"),
+        ([0.5, 0.52, 0.48, 0.51, 0.49], [0.51, 0.5, 0.5, 0.5, 0.5], "no measurable effect"),
+    ],
+)
+def test_stress_rule_follows_the_readme(dry, drained, verdict) -> None:
+    """Dry against drained runaway thresholds, paired by packing seed."""
+    width = _script("width", "width.py")
+    runs = [{"fluid": f, "seed": i, "runaway": {"runaway": True, "threshold_ratio": t,
+                                                "creep_velocity": 0.01}}
+            for f, arm in ((False, dry), (True, drained)) for i, t in enumerate(arm)]  # fmt: skip
+    v = width.stress_verdict(runs)
+    assert verdict in v["verdict"]
+    assert v["paired"]["diff_mean"] == pytest.approx(np.mean(np.subtract(drained, dry)))
+    assert v["dry"]["scatter_sd"] == pytest.approx(np.std(dry, ddof=1))
