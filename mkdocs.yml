@@ -20,6 +20,7 @@ nav:
   - Validation: validation.md
   - Reproduction: reproduction.md
   - Loading protocols: protocols.md
+  - "Beyond the paper: width": width.md
   - API reference: api.md
 plugins:
   - search

@@ -9,11 +9,12 @@ are what gets committed (``studies/width/results/<study>/<run>.json``)::
 
 Assemble the report from what is committed (no run folder needed)::
 
-    python studies/width/width.py report
+    python studies/width/width.py report --doc docs/width.md
 
 which writes ``studies/width/results/width.{json,md}`` and the figures in
-``studies/width/figures/``. The measures, the rule and its thresholds are those of the
-study's README, fixed before the runs; this script only applies them.
+``studies/width/figures/``, and refills the results block of docs/width.md. The measures,
+the rule and its thresholds are those of the study's README, fixed before the runs; this
+script only applies them.
 
 Per run (t ≥ 0.02 s): the convergence study's measures (``studies/convergence/table.py``:
 sustained events and raw μ_a ≤ 0 dips per second, the μ_a 1st percentile, the node-P
@@ -43,7 +44,8 @@ RESULTS = HERE / "results"
 FIGURES = HERE / "figures"
 T_FROM = 0.02  # s, after the initial dilation
 SEGMENT = 0.05  # s, Welch segment
-DECADES = (1, 2, 3, 4, 5)  # log10 of the decades' lower edges [Hz]
+# log10 of the decades' lower edges [Hz]; the output interval 1e-5 s puts Nyquist at 50 kHz
+DECADES = (1, 2, 3, 4)
 SNAPSHOT_EVERY = 0.005  # s, the runs' snapshot interval
 # the rule's thresholds (README, "The rule"; not to be moved)
 RATE_FACTOR = 4.0  # r_96 < r_24 / 4
@@ -51,6 +53,11 @@ LIMIT_SE = 2.0
 SLOPE_MAX = -0.25  # s = d ln std(P̄) / d ln W
 ONE_PER_RUN = 2.0  # events per second below which the raw dips are read as well (0.5 s)
 WIDTH_STUDIES = ("d12_width", "d11_width")
+#: the lines of docs/width.md between which ``report --doc`` writes the results
+BEGIN, END = (
+    "<!-- width study: begin (studies/width/width.py report --doc) -->",
+    ("<!-- width study: end -->"),
+)
 STRESS_STUDY = "d11_stress_ramp"
 
 
@@ -228,6 +235,60 @@ def measure(sweep: Path, study: str, dest: Path = RESULTS) -> list[Path]:
     return written
 
 
+def event_frames(run: Path, study: str, out: Path, dest: Path = RESULTS) -> Path:
+    """Run ``run`` again up to just after its longest sustained event with snapshots every
+    1e-4 s across it (a burst), check that the rerun follows the original (μ_a and P̄ equal
+    up to the event's end), and keep the frame of the event's highest P̄ with the grains'
+    positions, radii and the pressure field: ``dest/study/events/<run>.json``."""
+    import subprocess
+
+    from poregrain.write.hdf5 import read_snapshot, read_timeseries, snapshot_indices
+
+    rec = json.loads((dest / study / f"{run.name}.json").read_text())
+    if not rec["events"]:
+        raise SystemExit(f"{run.name}: no sustained event to show")
+    ev = max(rec["events"], key=lambda e: e["duration"])
+    start, end = ev["start"] - 5e-4, ev["start"] + ev["duration"] + 5e-4
+    cmd = [sys.executable, "-m", "poregrain.cli", "run", str(run / "config.toml"),
+           "--out", str(out), "--overwrite", "--no-progress", "--no-figures",
+           "--set", f"run.duration={end + 1e-4:.6g}",
+           "--set", f"run.snapshot_burst_start={start:.6g}",
+           "--set", f"run.snapshot_burst_end={end:.6g}",
+           "--set", "run.snapshot_burst_interval=1e-4"]  # fmt: skip
+    subprocess.run(cmd, check=True)
+    a, b = read_timeseries(run), read_timeseries(out)
+    n = int(np.searchsorted(np.asarray(b["time"]), end))
+    same = all(
+        np.array_equal(np.asarray(a[k])[:n], np.asarray(b[k])[:n], equal_nan=True)
+        for k in ("time", "friction", "pressure_mean")
+    )
+    frames = [read_snapshot(out, i) for i in snapshot_indices(out)]
+    frames = [f for f in frames if start <= float(f["time"]) <= end]
+    k = int(np.argmax([float(np.mean(f["pressure"])) for f in frames]))
+    f = frames[k]
+    t = np.asarray(b["time"])
+    i = int(np.argmin(np.abs(t - float(f["time"]))))
+    keep = {
+        "run": run.name, "columns": rec["columns"], "seed": rec["seed"],
+        "sigma_n": rec["sigma_n"], "event": ev, "rerun_identical": bool(same),
+        "rows_compared": n, "time": float(f["time"]), "frames": len(frames),
+        "pressure_mean": float(np.mean(f["pressure"])),
+        "friction": float(np.asarray(b["friction"])[i]),
+        "box_length": float(f["box_length"]),
+        "grid_x": [round(float(v), 7) for v in f["grid_x"]],
+        "grid_y": [round(float(v), 7) for v in f["grid_y"]],
+        "pressure": [[float(f"{v:.4g}") for v in row] for row in np.asarray(f["pressure"])],
+        "position": [[round(float(v), 7) for v in p] for p in np.asarray(f["position"])],
+        "radius": [round(float(v), 8) for v in np.asarray(f["radius"])],
+    }  # fmt: skip
+    path = dest / study / "events" / f"{run.name}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(keep) + "\n")
+    print(f"{run.name}: rerun identical to t = {end:.4g} s: {same}; frame t = {keep['time']:.5g} s",
+          file=sys.stderr)  # fmt: skip
+    return path
+
+
 # ----------------------------------------------------------------------------------------
 # the rule
 
@@ -389,7 +450,7 @@ def _spectrum_rows(runs: list[dict], widths: list[int]) -> list[str]:
         for w in widths:
             vals = [r["spectrum"]["power"][i] * 1e-12 for r in runs if r["columns"] == w]
             cells.append(_fmt(*mean_se(vals)))
-        band = f"{10**k:g}–{10 ** (k + 1):g} Hz"
+        band = f"{10**k:g}–{min(10 ** (k + 1), 5e4):g} Hz"
         lines.append(f"| P̄ power, {band} [MPa²] | " + " | ".join(cells) + " |")
     return lines
 
@@ -425,6 +486,11 @@ def markdown(report: dict) -> list[str]:
                 )
             if v.get("why"):
                 lines.append(v["why"] + ".")
+        for f in data.get("event_frames") or []:
+            lines += ["", f"Event frames: {f['run']} run again across its longest event "
+                      f"({f['frames']} frames at 1e-4 s); the rerun follows the original "
+                      f"bit for bit over {f['rows_compared']} rows: "
+                      f"{'yes' if f['rerun_identical'] else '**no**'}."]  # fmt: skip
     data = report.get(STRESS_STUDY)
     lines += ["", "## Stress control (D11's σ_n, k0, ζ; τ ramp)", ""]
     if not data or not data["runs"]:
@@ -467,16 +533,20 @@ def figures(report: dict, folder: Path = FIGURES) -> list[Path]:
             (axes[0], "events_per_s", f"{name} sustained"),
             (axes[0], "dips_per_s", f"{name} raw dips"),
             (axes[1], "pmean_std", name),
-            (axes[2], "xi_over_w", name),
+            (axes[2], "xi", name),
         ):
             m = np.array([data["table"][key][str(int(x))][0] for x in w])
             se = np.array([data["table"][key][str(int(x))][1] for x in w])
             ls = "--" if key == "dips_per_s" else "-"
             ax.errorbar(w, m, yerr=np.nan_to_num(se), marker=marker, ls=ls, capsize=3, label=label)
-    axes[0].set(xscale="log", yscale="symlog", xlabel="columns", ylabel="events per second")
+    axes[0].set(xscale="log", xlabel="columns", ylabel="events per second")
+    axes[0].set_yscale("symlog", linthresh=1.0)
     axes[1].set(xscale="log", yscale="log", xlabel="columns", ylabel="std of P̄ [MPa]")
-    axes[2].set(xscale="log", xlabel="columns", ylabel="ξ / W")
+    axes[2].set(xscale="log", yscale="log", xlabel="columns", ylabel="ξ [mm]")
+    cols = np.array([18.0, 128.0])
+    axes[2].plot(cols, cols * 0.5, "k:", lw=0.8, label="W/2 (d = 1 mm)")
     for ax in axes:
+        ax.set_xlim(*cols)
         ax.set_xticks([24, 48, 96], labels=["24", "48", "96"])
         ax.legend(fontsize=8)
     fig.tight_layout()
@@ -489,30 +559,68 @@ def figures(report: dict, folder: Path = FIGURES) -> list[Path]:
         data = report.get(study)
         if not data or not data["runs"]:
             continue
-        widths = data["widths"]
-        picks = [w for w in (widths[0], widths[-1])]
-        fig, axes = plt.subplots(len(picks), 1, figsize=(10, 2.2 * len(picks) + 0.6), squeeze=False)
-        for ax, w in zip(axes[:, 0], picks, strict=True):
+        panels = []
+        for w in sorted({data["widths"][0], data["widths"][-1]}):
             run = max((r for r in data["runs"] if r["columns"] == w),
                       key=lambda r: r["peak_snapshot"]["pressure_mean"])  # fmt: skip
-            snap = run["peak_snapshot"]
-            p = np.asarray(snap["pressure"]) / run["sigma_n"]
-            x = np.asarray(snap["grid_x"]) * 1e3
-            y = np.asarray(snap["grid_y"]) * 1e3
-            im = ax.pcolormesh(x, y, p, shading="nearest", cmap="RdBu_r", vmin=-1.5, vmax=1.5)
-            ax.set_aspect("equal")
-            ax.set_title(f"{w} columns, packing {run['seed']}, t = {snap['time']:.3f} s: "
-                         f"P̄/σ_n = {snap['pressure_mean'] / run['sigma_n']:.2f}, "
-                         f"μ_a = {snap['friction']:.2f}", fontsize=9)  # fmt: skip
-            ax.set_ylabel("y [mm]")
-            fig.colorbar(im, ax=ax, label="P / σ_n", shrink=0.8)
-        axes[-1, 0].set_xlabel("x [mm]")
-        fig.tight_layout()
+            snap = dict(run["peak_snapshot"], sigma_n=run["sigma_n"], box_length=run["width_m"])
+            snap["title"] = (f"{w} columns, packing {run['seed']}, t = {snap['time']:.3f} s\n"
+                             f"P̄/σ_n = {snap['pressure_mean'] / run['sigma_n']:.2f}, "
+                             f"μ_a = {snap['friction']:.2f}")  # fmt: skip
+            panels.append(snap)
+        name = study.split("_")[0].upper()
         path = folder / f"{study}_snapshots.png"
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(_fields(panels, f"{name}: the snapshot of the highest P̄", path))
+        frames = sorted(data.get("event_frames") or [], key=lambda f: f["columns"])
+        for f in frames:
+            ev = f["event"]
+            f["title"] = (f"{f['columns']} columns, packing {f['seed']}: event at "
+                          f"{ev['start']:.4f} s ({ev['duration'] * 1e3:.2f} ms)\nframe "
+                          f"t = {f['time']:.4f} s, P̄/σ_n = "
+                          f"{f['pressure_mean'] / f['sigma_n']:.2f}, "
+                          f"μ_a = {f['friction']:.2f}")  # fmt: skip
+        if frames:
+            title = f"{name}: P/σ_n during a sustained liquefaction event"
+            paths.append(_fields(frames, title, folder / f"{study}_event.png"))
     return paths
+
+
+def _fields(panels: list[dict], title: str, path: Path) -> Path:
+    """Pressure fields P/σ_n side by side at one scale (grains drawn where given)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import EllipseCollection
+
+    lengths = [p["box_length"] * 1e3 for p in panels]
+    height = max(float(np.max(p["grid_y"])) for p in panels) * 1e3
+    fig = plt.figure(figsize=(min(16.0, 2.5 + 0.11 * sum(lengths)), 1.8 + 0.11 * height))
+    grid = fig.add_gridspec(1, len(panels) + 1, width_ratios=[*lengths, 0.03 * sum(lengths)])
+    im = None
+    for k, p in enumerate(panels):
+        ax = fig.add_subplot(grid[0, k])
+        x = np.asarray(p["grid_x"]) * 1e3
+        y = np.asarray(p["grid_y"]) * 1e3
+        im = ax.pcolormesh(x, y, np.asarray(p["pressure"]) / p["sigma_n"], shading="nearest",
+                           cmap="RdBu_r", vmin=-1.5, vmax=1.5)  # fmt: skip
+        if "position" in p:
+            pos = np.asarray(p["position"]) * 1e3
+            pos[:, 0] %= lengths[k]
+            d = 2e3 * np.asarray(p["radius"])
+            grains = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=pos,
+                                       offset_transform=ax.transData, facecolors="none",
+                                       edgecolors="k", linewidths=0.2, alpha=0.5)  # fmt: skip
+            ax.add_collection(grains)
+        ax.set_aspect("equal")
+        ax.set_xlim(x[0] - 0.5 * (x[1] - x[0]), lengths[k] + x[0] - 0.5 * (x[1] - x[0]))
+        ax.set_ylim(y[0], y[-1])
+        ax.set_title(p["title"], fontsize=8)
+        ax.set_xlabel("x [mm]")
+        if k == 0:
+            ax.set_ylabel("y [mm]")
+    fig.colorbar(im, cax=fig.add_subplot(grid[0, -1]), label="P / σ_n")
+    fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return path
 
 
 def report(dest: Path = RESULTS, figure_folder: Path | None = FIGURES) -> dict:
@@ -533,11 +641,15 @@ def report(dest: Path = RESULTS, figure_folder: Path | None = FIGURES) -> dict:
             "widths": widths,
             "table": {k: {str(w): v for w, v in cells.items()} for k, cells in table.items()},
             "verdicts": verdicts,
+            "event_frames": [
+                json.loads(p.read_text()) for p in sorted((dest / study / "events").glob("*.json"))
+            ],
         }
     stress = load(STRESS_STUDY, dest)
     out[STRESS_STUDY] = {"runs": stress, "verdict": stress_verdict(stress) if stress else None}
     slim = {
-        s: {k: v for k, v in d.items() if k != "runs"} | {"n_runs": len(d["runs"])}
+        s: {k: v for k, v in d.items() if k not in ("runs", "event_frames")}
+        | {"n_runs": len(d["runs"])}
         for s, d in out.items()
     }
     (dest / "width.json").write_text(json.dumps(slim, indent=1, allow_nan=True) + "\n")
@@ -547,21 +659,43 @@ def report(dest: Path = RESULTS, figure_folder: Path | None = FIGURES) -> dict:
     return out
 
 
+def fill_doc(doc: Path, md: str) -> None:
+    """Replace the text between ``doc``'s marker lines with the report (its title dropped,
+    its headings one level down)."""
+    text = doc.read_text()
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{doc}: no marker lines {BEGIN!r} … {END!r}")
+    body = ["#" + line if line.startswith("## ") else line for line in md.splitlines()[2:]]
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    doc.write_text(head + BEGIN + "\n" + "\n".join(body).strip() + "\n" + END + tail)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
     m = sub.add_parser("measure", help="measure a sweep folder's finished runs")
     m.add_argument("sweep", type=Path)
     m.add_argument("--study", required=True, choices=(*WIDTH_STUDIES, STRESS_STUDY))
-    sub.add_parser("report", help="assemble the report from the committed results")
+    e = sub.add_parser("event", help="rerun a run across its longest event (snapshot burst)")
+    e.add_argument("run", type=Path)
+    e.add_argument("--study", required=True, choices=WIDTH_STUDIES)
+    e.add_argument("--out", type=Path, required=True, help="the rerun's folder")
+    r = sub.add_parser("report", help="assemble the report from the committed results")
+    r.add_argument("--doc", type=Path, help="also refill this page's marker block")
     args = ap.parse_args(argv)
     if args.command == "measure":
         if not (args.sweep / "sweep.toml").exists():
             ap.error(f"{args.sweep} is not a sweep folder (no sweep.toml)")
         measure(args.sweep, args.study)
+    elif args.command == "event":
+        event_frames(args.run, args.study, args.out)
     else:
         report()
-        print((RESULTS / "width.md").read_text())
+        md = (RESULTS / "width.md").read_text()
+        if args.doc is not None:
+            fill_doc(args.doc, md)
+        print(md)
     return 0
 
 
