@@ -181,3 +181,11 @@ def test_a_runaway_ends_the_run_by_its_criterion(tmp_path):
     assert summary["simulated_time"] < summary["duration"]
     ts = pg.write.hdf5.read_timeseries(out)
     assert ts["top_velocity"][-1] > 1.0
+    # the run ended as configured: a sweep or a campaign skips it, a resume leaves it alone
+    from poregrain.config import load_config
+    from poregrain.ensemble.plan import SKIP, plan_run
+
+    assert plan_run(out, load_config(out / "config.toml")) == SKIP
+    before = (out / "summary.json").read_text()
+    assert main(["run", "--resume", str(out), "--no-progress", "--no-figures"]) == 0
+    assert (out / "summary.json").read_text() == before

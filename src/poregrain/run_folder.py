@@ -437,16 +437,25 @@ def hold_run_folder(
         lock.release()
 
 
+#: the stop reasons of a run that ended as configured: at ``run.duration``, or by one of its
+#: configured stop criteria (``loading.stop_velocity``'s runaway); a resume, a sweep or a
+#: campaign leaves such a run as it is
+ENDED = frozenset({"stop_time", "criterion"})
+
+
 def finished_summary(out: Path, config: Config) -> dict | None:
-    """The summary of a run in ``out`` that reached ``config``'s duration, else None."""
+    """The summary of a run in ``out`` that ended as configured (:data:`ENDED`: it reached
+    ``config``'s duration, or a stop criterion ended it), else None."""
     from .schedules import time_reached
 
     try:
         summary = json.loads((out / "summary.json").read_text())
     except (OSError, ValueError):
         return None
-    if not isinstance(summary, dict) or summary.get("stop_reason") != "stop_time":
+    if not isinstance(summary, dict) or summary.get("stop_reason") not in ENDED:
         return None
+    if summary["stop_reason"] == "criterion":
+        return summary
     reached = summary.get("simulated_time")
     if not isinstance(reached, int | float):
         return None

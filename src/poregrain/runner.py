@@ -12,8 +12,8 @@ itself (:func:`run_case`) are here; the run folder — its layout and safety che
 the summary — is :mod:`poregrain.run_folder` (its names are importable from here too).
 
 * Resuming a finished run (``summary.json``: ``stop_reason == "stop_time"`` at the
-  configured ``run.duration``) does nothing and returns its summary with
-  ``already_complete = True``.
+  configured ``run.duration``, or ``"criterion"``: a configured stop criterion ended it)
+  does nothing and returns its summary with ``already_complete = True``.
 * :func:`check_memory` (:mod:`poregrain.memory`) refuses, before anything is allocated, a
   layer whose estimated memory (:func:`estimate_memory`) exceeds the machine's available
   memory.

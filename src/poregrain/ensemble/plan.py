@@ -22,6 +22,7 @@ from typing import Any
 
 from poregrain.config import load_config
 from poregrain.errors import ConfigError
+from poregrain.run_folder import ENDED
 from poregrain.write.checkpoint import list_checkpoints
 
 __all__ = ["FRESH", "RESUME", "SKIP", "plan_configs", "plan_run"]
@@ -72,7 +73,9 @@ def plan_configs(
 
 def plan_run(directory: str | os.PathLike, config: Any) -> str:
     """What to do with ``directory`` for ``config``: ``"skip"`` (finished: summary.json with
-    stop_reason "stop_time"), ``"resume"`` (a checkpoint exists) or ``"fresh"``.
+    stop_reason "stop_time", or "criterion" when a configured stop criterion such as
+    ``loading.stop_velocity`` ended it; :data:`poregrain.run_folder.ENDED`), ``"resume"`` (a
+    checkpoint exists) or ``"fresh"``.
 
     Raises:
         ConfigError: the folder holds a run of another configuration.
@@ -101,7 +104,7 @@ def plan_run(directory: str | os.PathLike, config: Any) -> str:
     summary = directory / "summary.json"
     if summary.exists():
         try:
-            if json.loads(summary.read_text()).get("stop_reason") == "stop_time":
+            if json.loads(summary.read_text()).get("stop_reason") in ENDED:
                 return SKIP
         except (OSError, ValueError):
             pass

@@ -550,6 +550,8 @@ def _sweep_command(args: argparse.Namespace) -> int:
     except (PoregrainError, ValueError) as err:
         print(f"poregrain sweep: error: {str(err).splitlines()[0]}", file=sys.stderr)
         return 2
+    from poregrain.run_folder import ENDED
+
     # with --only, what this command ran (another task's runs are that task's business)
     mine = {sweep.runs[i].name for i in only} if only is not None else None
     rows = zip(
@@ -557,7 +559,7 @@ def _sweep_command(args: argparse.Namespace) -> int:
     )
     rows = [(str(r), e, s) for r, e, s in rows if mine is None or str(r) in mine]
     failed = [r for r, e, _ in rows if e]
-    waiting = [r for r, e, s in rows if not e and s != "stop_time"]
+    waiting = [r for r, e, s in rows if not e and s not in ENDED]
     print(f"results: {Path(args.out) / SWEEP_FILE}")
     if waiting:
         print(f"unfinished runs (run the same command again to continue): {', '.join(waiting)}")

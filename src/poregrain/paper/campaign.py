@@ -9,11 +9,12 @@ processes, or the workers of a Dask cluster when ``scheduler`` is an address (or
 (:func:`poregrain.analysis.run_analysis.write_analysis`).
 
 **Resuming.** Run the same command again after an interruption: a finished run
-(``summary.json`` with ``stop_reason == "stop_time"``) is not redone; an interrupted one
-continues from its newest checkpoint (``run_case(..., resume=True)``; checkpoints are written
-every ``run.checkpoint_interval`` seconds of wall time and on SIGINT/SIGTERM); one without a
-checkpoint starts again. A folder whose stored configuration differs from the requested
-one is refused before anything runs. The planning, the worker processes and the record of
+(``summary.json`` with ``stop_reason`` "stop_time", or "criterion" for a configured stop
+criterion) is not redone; an interrupted one continues from its newest checkpoint
+(``run_case(..., resume=True)``; checkpoints are written every ``run.checkpoint_interval``
+seconds of wall time and on SIGINT/SIGTERM); one without a checkpoint starts again. A
+folder whose stored configuration differs from the requested one is refused before anything
+runs. The planning, the worker processes and the record of
 each leg are the generic ensemble machinery (:mod:`poregrain.ensemble`); what is the
 paper's here is the campaign's presets (:data:`CAMPAIGNS`) and its report
 (:mod:`poregrain.paper.report`: the claims of :mod:`poregrain.paper.claims`).
