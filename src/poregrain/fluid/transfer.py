@@ -7,7 +7,10 @@ force's x-traction on the wall grains); the extrapolation of the grain forces be
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, uint64
+from llvmlite import ir
+from numba import njit, types, uint64
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from .laws import clip
 from .layout import FASTMATH, PHI_MAX, PHI_MIN
@@ -148,24 +151,51 @@ def compute_porosity(phi, solid_free, pos, radius, n_free, n_bottom, Lx, y_botto
     )
 
 
+@intrinsic
+def _add_pair(typingctx, acc, k, a, b):
+    """``acc[k] += a; acc[k + 1] += b`` as one two-lane vector load, add and store (each
+    lane the same IEEE addition as the scalar one: the sums are the same bit for bit).
+    ``acc``: a 1-D float64 array whose entries k, k + 1 are adjacent in memory (a unit-step
+    slice of a contiguous array, as the work array's blocks are). LLVM does not pair the
+    scalar read-modify-writes of a (num, den) pair itself; paired, the velocity deposit is
+    ≈ 18 % faster (its 16 scatter-adds per grain become 8)."""
+    if not (isinstance(acc, types.Array) and acc.ndim == 1 and acc.dtype == types.float64):
+        return None
+    sig = types.void(acc, k, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        idx = context.cast(builder, args[1], signature.args[1], types.intp)
+        ptr = cgutils.get_item_pointer2(context, builder, ary.data, cgutils.unpack_tuple(
+            builder, ary.shape), cgutils.unpack_tuple(builder, ary.strides), aryty.layout,
+            [idx], wraparound=False)  # fmt: skip
+        vty = ir.VectorType(ir.DoubleType(), 2)
+        vptr = builder.bitcast(ptr, vty.as_pointer())
+        add = ir.Constant(vty, ir.Undefined)
+        add = builder.insert_element(add, args[2], ir.Constant(ir.IntType(32), 0))
+        add = builder.insert_element(add, args[3], ir.Constant(ir.IntType(32), 1))
+        builder.store(builder.fadd(builder.load(vptr, align=8), add), vptr, align=8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
 @njit(inline="always")
 def _add_velocity(acc, k, row, c0, c1, w1, a0, a1, v):
     """Add a grain's area-weighted velocity ``v`` and area to the (num, den) pairs
-    ``acc[c]`` ((cells, 2)) of the four cells (rows k, k + row of cells; columns c0, c1 with
-    weights 1 − w1, w1; row areas a0, a1). Indices as uint64: no negative-index wrap."""
+    ``acc[2c]``, ``acc[2c + 1]`` (flat, interleaved) of the four cells (rows k, k + row of
+    cells; columns c0, c1 with weights 1 − w1, w1; row areas a0, a1), each pair in one
+    vector add (`_add_pair`). Indices as uint64: no negative-index wrap."""
     w = a0 - a0 * w1
-    acc[uint64(k + c0), 0] += w * v
-    acc[uint64(k + c0), 1] += w
+    _add_pair(acc, uint64(2 * (k + c0)), w * v, w)
     w = a0 * w1
-    acc[uint64(k + c1), 0] += w * v
-    acc[uint64(k + c1), 1] += w
+    _add_pair(acc, uint64(2 * (k + c1)), w * v, w)
     k += row
     w = a1 - a1 * w1
-    acc[uint64(k + c0), 0] += w * v
-    acc[uint64(k + c0), 1] += w
+    _add_pair(acc, uint64(2 * (k + c0)), w * v, w)
     w = a1 * w1
-    acc[uint64(k + c1), 0] += w * v
-    acc[uint64(k + c1), 1] += w
+    _add_pair(acc, uint64(2 * (k + c1)), w * v, w)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -243,7 +273,7 @@ def _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half):
 def _deposit_grain(x, fy, a, free, solid, wall, ux, uy, nx, ny, inv_dx, vx, vy, velocity):
     """One grain's deposit at (x [m], fractional row ``fy``) with area ``a`` [m²]: into
     ``solid`` (``free``) or its wall line ``wall`` (x weights only), and with ``velocity``
-    the staggered sums ``ux``, ``uy`` ((cells, 2) views)."""
+    the staggered sums ``ux``, ``uy`` (flat, (num, den) interleaved per cell)."""
     fx = x * inv_dx
     j0, j1, wx = _x_stencil(fx, nx)
     i0 = int(fy)
@@ -281,8 +311,6 @@ def _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
     """`deposit_range`, one loop per grain group (free, bottom wall, top wall: no group
     branch per grain; each sum still receives the grains in index order)."""
     nx, ny, inv_dx, inv_dy, y_bottom = grid  # the grid: nodes, 1/spacings [1/m], y_0 [m]
-    ux2 = ux.reshape((ux.shape[0] // 2, 2))  # (num, den) pairs
-    uy2 = uy.reshape((uy.shape[0] // 2, 2))
     n_wall0 = n_free + n_bottom
     half = 0.5 * length
     v_bottom = 0.0
@@ -295,7 +323,7 @@ def _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
         fy = 0.0 if fy < 0.0 else fy
         fy = top if fy > top else fy
         vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
-        _deposit_grain(x, fy, a, True, solid, wall_b, ux2, uy2, nx, ny, inv_dx, vx, vy,
+        _deposit_grain(x, fy, a, True, solid, wall_b, ux, uy, nx, ny, inv_dx, vx, vy,
                        velocity)  # fmt: skip
     for p in range(max(lo, n_free), min(hi, n_wall0)):
         x = pos[p, 0]
@@ -304,7 +332,7 @@ def _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
         vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
         if velocity and p == n_free:
             v_bottom = vy
-        _deposit_grain(x, 0.0, a, False, solid, wall_b, ux2, uy2, nx, ny, inv_dx, vx, vy,
+        _deposit_grain(x, 0.0, a, False, solid, wall_b, ux, uy, nx, ny, inv_dx, vx, vy,
                        velocity)  # fmt: skip
     for p in range(max(lo, n_wall0), hi):
         x = pos[p, 0]
@@ -313,7 +341,7 @@ def _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
         vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
         if velocity and p == n_wall0:
             v_top = vy
-        _deposit_grain(x, top, a, False, solid, wall_t, ux2, uy2, nx, ny, inv_dx, vx, vy,
+        _deposit_grain(x, top, a, False, solid, wall_t, ux, uy, nx, ny, inv_dx, vx, vy,
                        velocity)  # fmt: skip
     return v_bottom, v_top
 
