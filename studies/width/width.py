@@ -178,7 +178,14 @@ def measure_run(run: Path, t_from: float = T_FROM) -> dict[str, Any]:
     prov = summary.get("provenance") or {}
     out["code"] = {"version": summary.get("poregrain_version"), "git": prov.get("git_describe")}
     if out["loading"] == "stress":
-        out["runaway"] = runaway(ts, sigma)
+        out["runaway"] = ra = runaway(ts, sigma)
+        # beside the verdict, not in it: P̄ at the runaway and τ over the mean effective stress
+        time = np.asarray(ts["time"], dtype=float)
+        pm = np.asarray(ts.get("pressure_mean", np.zeros_like(time)), dtype=float)
+        if ra["runaway"]:
+            i = int(np.searchsorted(time, ra["time"]))
+            ra["pressure_mean"] = float(pm[i])
+            ra["effective_ratio"] = ra["threshold_ratio"] * sigma / (sigma - float(pm[i]))
         return out
 
     time = np.asarray(ts["time"], dtype=float)
@@ -371,6 +378,10 @@ def stress_verdict(runs: list[dict]) -> dict[str, Any]:
             "no_runaway": len(values) - n,
             "scatter_sd": float(np.std(finite, ddof=1)) if len(finite) > 1 else math.nan,
             "creep_velocity": mean_se([ra["creep_velocity"] for ra in arms[fluid].values()])[0],
+            "pressure_mean": mean_se([ra.get("pressure_mean", math.nan)
+                                      for ra in arms[fluid].values()]),
+            "effective_ratio": mean_se([ra.get("effective_ratio", math.nan)
+                                        for ra in arms[fluid].values()]),
         }  # fmt: skip
     seeds = sorted(set(arms[True]) & set(arms[False]))
     diffs = [ratio(arms[True][s]) - ratio(arms[False][s]) for s in seeds]
@@ -498,14 +509,17 @@ def markdown(report: dict) -> list[str]:
     else:
         v = data["verdict"]
         lines.append(
-            "| arm | runaway τ/σ_n | scatter (s.d.) | no runaway below 0.8 | creep velocity [m/s] |"
+            "| arm | runaway τ/σ_n | scatter (s.d.) | no runaway below 0.8 "
+            "| creep velocity [m/s] | P̄ at the runaway [MPa] | τ/(σ_n − P̄) at the runaway |"
         )
-        lines.append("|---|---|---|---|---|")
+        lines.append("|---|---|---|---|---|---|---|")
         for arm in ("dry", "drained"):
             a = v[arm]
+            pm, pse, pn = a["pressure_mean"]
             lines.append(f"| {arm} | {_fmt(a['threshold_mean'], a['threshold_se'], a['n'])} | "
                          f"{a['scatter_sd']:.3g} | {a['no_runaway']} of {a['runs']} | "
-                         f"{a['creep_velocity']:.3g} |")  # fmt: skip
+                         f"{a['creep_velocity']:.3g} | {_fmt(pm * 1e-6, pse * 1e-6, pn)} | "
+                         f"{_fmt(*a['effective_ratio'])} |")  # fmt: skip
         p = v["paired"]
         diff = _fmt(p["diff_mean"], p["diff_se"], p["n"])
         said = v["verdict"][0].upper() + v["verdict"][1:]
