@@ -1,8 +1,6 @@
-"""Figures from synthetic runs: non-empty PNGs, GIF frames, speed of a big snapshot."""
+"""Figures from synthetic runs: non-empty PNGs, GIF frames, a big snapshot drawn as collections."""
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 import pytest
@@ -80,15 +78,22 @@ def test_animate_needs_snapshots(tmp_path):
         animate(tmp_path)
 
 
-def test_big_snapshot_is_fast(tmp_path):
+def test_big_snapshot_draws_its_grains_as_one_collection(tmp_path):
+    """A Table 1-sized snapshot (1800 grains) is drawn with one disc collection, not a patch
+    per grain: what keeps its plot quick (its time is the benchmark's business, not
+    asserted here)."""
+    from matplotlib.collections import EllipseCollection
+
     sim = FakeSimulation(FakeModel(nx=60, ny=28))  # 1680 free grains + 120 wall grains
     sim.add(HDF5Writer(tmp_path, schedule=1, snapshot_schedule=1))
     sim.run(1)
-    start = time.perf_counter()
     out = tmp_path / "big.png"
-    plot_snapshot(tmp_path, -1, out)
-    assert time.perf_counter() - start < 5.0
+    fig = plot_snapshot(tmp_path, -1, out)
     assert _is_png(out)
+    discs = [c for ax in fig.axes for c in ax.collections if isinstance(c, EllipseCollection)]
+    assert sum(len(c.get_offsets()) for c in discs) >= 1800  # and periodic images
+    assert len(discs) <= len(fig.axes)  # one per panel at most
+    assert sum(len(ax.patches) for ax in fig.axes) < 10
 
 
 def test_smoothing_helpers():
