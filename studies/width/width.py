@@ -530,6 +530,7 @@ def markdown(report: dict) -> list[str]:
 def figures(report: dict, folder: Path = FIGURES) -> list[Path]:
     """Event rate and P̄ std against width; the highest-P̄ snapshot at 24 and the widest."""
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -559,8 +560,10 @@ def figures(report: dict, folder: Path = FIGURES) -> list[Path]:
     axes[2].set(xscale="log", yscale="log", xlabel="columns", ylabel="ξ [mm]")
     cols = np.array([18.0, 128.0])
     axes[2].plot(cols, cols * 0.5, "k:", lw=0.8, label="W/2 (d = 1 mm)")
+    axes[0].set_ylim(bottom=0.0)
     for ax in axes:
         ax.set_xlim(*cols)
+        ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
         ax.set_xticks([24, 48, 96], labels=["24", "48", "96"])
         ax.legend(fontsize=8)
     fig.tight_layout()
