@@ -75,3 +75,18 @@ def test_a_division_by_zero_in_the_step_is_an_instability(tmp_path, capsys, over
     err = capsys.readouterr().err
     assert code in (0, 2, 3), err
     assert "Traceback" not in err
+
+
+def test_a_closed_pipe_is_not_an_internal_error(tmp_path) -> None:
+    """``poregrain sweep … --dry-run | head -1``: the reader leaves early; the command stops
+    quietly with status 0 instead of reporting an internal error."""
+    import subprocess
+    import sys
+
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('base = "D12"\nrealisations = 40\n[vary]\n"layer.columns" = [24, 48]\n')
+    cmd = f"{sys.executable} -m poregrain.cli sweep {sweep} --out {tmp_path / 'o'} --dry-run"
+    out = subprocess.run(f"{cmd} | head -1", shell=True, capture_output=True, text=True,
+                         executable="/bin/bash", check=False)  # fmt: skip
+    assert out.stdout.count("\n") == 1
+    assert "internal error" not in out.stderr and "Traceback" not in out.stderr

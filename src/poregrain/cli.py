@@ -262,6 +262,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = _exit_on_sigterm()
     try:
         return int(args.func(args) or 0)
+    except BrokenPipeError:
+        # the reader of stdout went away (``poregrain sweep … --dry-run | head``): not an
+        # error of the command; stdout is pointed at /dev/null so the exit flush is quiet
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
     except InstabilityError as err:
         notes = "".join(f"\n  {note}" for note in getattr(err, "__notes__", ()))
         print(f"{name}: numerically unstable: {err}{notes}", file=sys.stderr)
