@@ -46,7 +46,6 @@ T_FROM = 0.02  # s, after the initial dilation
 SEGMENT = 0.05  # s, Welch segment
 # log10 of the decades' lower edges [Hz]; the output interval 1e-5 s puts Nyquist at 50 kHz
 DECADES = (1, 2, 3, 4)
-SNAPSHOT_EVERY = 0.005  # s, the runs' snapshot interval
 # the rule's thresholds (README, "The rule"; not to be moved)
 RATE_FACTOR = 4.0  # r_96 < r_24 / 4
 LIMIT_SE = 2.0
