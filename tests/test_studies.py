@@ -188,6 +188,16 @@ def _width_runs(rates: dict[int, list[float]], stds: dict[int, list[float]]) -> 
             for w in rates for i, (r, s) in enumerate(zip(rates[w], stds[w]))]  # fmt: skip
 
 
+def test_width_rule_without_events_at_24_columns_is_undecided() -> None:
+    """No event at either width is not liquefaction that survives the width: undecided."""
+    width = _script("width", "width.py")
+    rates = {24: [0.0] * 5, 96: [0.0] * 5}
+    stds = {24: [0.6, 0.62, 0.58, 0.6, 0.6], 96: [0.3, 0.31, 0.29, 0.3, 0.3]}
+    v = width.verdict(_width_runs(rates, stds))
+    assert v["verdict"] == "undecided" and "cannot tell" in v["why"]
+    assert not v["survives"] and not v["rate_drop"] and v["self_averaging"]
+
+
 @pytest.mark.parametrize(
     ("r96", "std96", "verdict"),
     [

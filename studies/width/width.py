@@ -340,7 +340,7 @@ def verdict(runs: list[dict], measure_name: str = "events_per_s") -> dict[str, A
     s, s_se = log_slope([r["columns"] for r in runs], [r["pmean_std"] for r in runs])
     drop = r96 < r24 / RATE_FACTOR and (r24 - r96) > LIMIT_SE * se_diff
     averages = s <= SLOPE_MAX and s < -LIMIT_SE * s_se
-    survives = r96 / 96 >= r24 / 48
+    survives = r96 > 0 and r96 / 96 >= r24 / 48  # none at either width: nothing survives
     out.update(
         r24=r24, r24_se=se24, n24=n24, r96=r96, r96_se=se96, n96=n96, diff_se=se_diff,
         slope=s, slope_se=s_se, rate_drop=bool(drop), self_averaging=bool(averages),
@@ -355,6 +355,8 @@ def verdict(runs: list[dict], measure_name: str = "events_per_s") -> dict[str, A
         out["verdict"] = "survives the width"
     else:
         out["verdict"] = "undecided"
+        if r24 == 0 and r96 == 0:
+            out["why"] = f"no {measure_name} at 24 nor at 96 columns: the measure cannot tell"
     return out
 
 
