@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from poregrain.bench import compare, format_bench, main_json, run_bench
@@ -46,6 +47,22 @@ def test_bench_reports_the_documented_keys():
     assert r["coupled_substeps"] == 1  # the default: every step
     assert 1 <= r["coupled_auto_substeps"] <= 8
     assert json.loads(main_json(r))["grains"] == r["grains"]
+
+
+def test_the_fluid_phase_times_the_fluid_step_alone_and_leaves_the_model_as_it_was():
+    from poregrain.bench import _fluid_phase, reference_model
+    from poregrain.fluid.pore_fluid import PoreFluid
+
+    model = reference_model(fluid=PoreFluid(), rows=12)
+    dt = model.stable_dt()
+    model.advance(50, dt)
+    snap = model.get_state()
+    t = _fluid_phase(model, snap, dt, calls=20, repeats=1)
+    assert 0.0 < t < 1.0  # seconds per call
+    after = model.get_state()
+    assert set(after) == set(snap)
+    for key, value in snap.items():
+        assert np.array_equal(np.asarray(after[key]), np.asarray(value), equal_nan=True), key
 
 
 def _result(scale: float, **phase_us: float) -> dict:

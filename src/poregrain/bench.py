@@ -17,10 +17,11 @@ is that of steady shear, then timed:
   ``coupled_adjoint_grain_steps_per_s`` and ``coupled_adjoint_over_dry``: serial, every
   step, with the adjoint grain force (``fluid.grain_force = "adjoint"``, an option);
 * ``phases``: shares of the serial step spent in neighbours (list rebuilds, amortised),
-  forces (contacts), integration, walls (wall sums and top-wall motion), fluid (coupled
-  case: the coupled minus the dry step) and output (one time-series row per default output
-  interval, amortised); each timed on its own (``phase_us``), so they need not add up to
-  ``step_us`` exactly;
+  forces (contacts), integration, walls (wall sums and top-wall motion), fluid (one
+  ``fluid_step`` of the default fluid on the warmed-up grains, called from a compiled loop
+  with the grains alternately at two consecutive steps' positions) and output (one
+  time-series row per default output interval, amortised); each timed on its own
+  (``phase_us``), so they need not add up to ``step_us`` exactly;
 * ``reference_us``: one pass of `reference_kernel`, a fixed compiled kernel with the memory
   pattern of a grain step (a gather/scatter pair loop with a square root over 1728 points,
   then a streaming update of them) that never changes with poregrain's code. Its time is the
@@ -149,6 +150,34 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
+def _fluid_phase(model: Model, snap: dict, dt: float, calls: int, repeats: int) -> float:
+    """One `fluid_step` [s] of ``model``'s fluid on its grains at ``snap``: the fluid's arrays
+    copied, the grains alternately at ``snap`` and one grain step later (so every call solves
+    a real porosity change), called ``calls`` times from a compiled loop; best of
+    ``repeats``. The model is left at ``snap``."""
+    from .fluid import layout as K
+    from .fluid.bench import fluid_step_loop
+    from .state import W_Y_BOTTOM, W_Y_TOP
+
+    model.set_state(snap)
+    pos_a = model.state.position.copy()
+    yt_a = float(model.wall[W_Y_TOP])
+    model.advance(1, dt)
+    pos_b = model.state.position.copy()
+    yt_b = float(model.wall[W_Y_TOP])
+    model.set_state(snap)
+    f = model.fluid.field
+    fl = K.FluidArrays(f.pressure.copy(), f.porosity.copy(), f.porosity_prev.copy(),
+                       f.clock.copy(), f.work.copy(), f.iparams, f.rparams, f.reference.copy(),
+                       f.held.copy(), float(model.box.thickness))  # fmt: skip
+    s = model.state
+    args = (fl, pos_a, pos_b, s.velocity.copy(), s.radius, s.volume, s.n_free,
+            s.n_bottom, float(model.box.length), float(model.wall[W_Y_BOTTOM]),
+            yt_a, yt_b, dt, np.zeros_like(pos_a))  # fmt: skip
+    fluid_step_loop(2, *args)
+    return _best(lambda: fluid_step_loop(calls, *args), repeats) / calls
+
+
 def reference_model(
     parallel: bool = False, fluid=None, rows: int = 70, normal_stress: float = 24e6
 ) -> Model:
@@ -264,6 +293,7 @@ def run_bench(
         wet = wet_model(PoreFluid())
         t_wet = _best(lambda: wet.advance(steps, dt), repeats)
         substeps = wet.fluid.substeps
+        t_fluid = _fluid_phase(wet, wet.get_state(), dt, k, repeats)
         auto = wet_model(PoreFluid(substeps=0))
         t_auto = _best(lambda: auto.advance(steps, dt), repeats)
         adjoint = wet_model(PoreFluid(grain_force="adjoint"))
@@ -296,7 +326,7 @@ def run_bench(
         result["coupled_auto_substeps"] = int(auto.fluid.substeps)
         result["coupled_adjoint_grain_steps_per_s"] = n * steps / t_adjoint
         result["coupled_adjoint_over_dry"] = t_adjoint / serial
-        phases["fluid"] = max(t_wet - serial, 0.0) / steps
+        phases["fluid"] = t_fluid
         wet_par = wet_model(PoreFluid(), parallel=True)
         t_wet_par = _best(lambda: wet_par.advance(steps, dt), repeats)
         result["coupled_grain_steps_per_s_parallel"] = n * steps / t_wet_par

@@ -50,8 +50,11 @@ def synthetic_layer(n_free=1680, nx=12, ny=35, seed=0):
 
 
 @njit(cache=True)
-def _loop(n, fl, pos_a, pos_b, vel, radius, volume, n_free, n_bottom, Lx, yb, yt_a, yt_b, dt,
-          force):  # fmt: skip
+def fluid_step_loop(n, fl, pos_a, pos_b, vel, radius, volume, n_free, n_bottom, Lx, yb, yt_a,
+                    yt_b, dt, force):  # fmt: skip
+    """``n`` calls of `fluid_step` from a compiled loop, as the engine makes them, with the
+    grains alternately at ``pos_a`` (top wall at ``yt_a``) and ``pos_b`` (``yt_b``) [m], so that
+    every call sees a porosity change; returns the last bottom-wall force [N]."""
     fb = 0.0
     for s in range(n):
         if s % 2 == 0:
@@ -91,11 +94,11 @@ def time_fluid_step(n_free=1680, nx=12, ny=35, repeats=7, calls=2000, fluid=None
                        np.zeros((2, len(pos_a), 2)), lay["thickness"])  # fmt: skip
     args = (fl, pos_a, pos_b, lay["vel"], lay["radius"], lay["volume"], lay["n_free"],
             lay["n_bottom"], lay["Lx"], lay["y_bottom"], yt_a, yt_b, 1e-7, force)  # fmt: skip
-    _loop(2, *args)
+    fluid_step_loop(2, *args)
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        _loop(calls, *args)
+        fluid_step_loop(calls, *args)
         best = min(best, (time.perf_counter() - t0) / calls)
     return best * 1e6
 
