@@ -41,6 +41,8 @@ def test_bench_reports_the_documented_keys():
     assert abs(sum(r["phases"].values()) - 1.0) < 1e-12
     assert all(v >= 0.0 for v in r["phase_us"].values())
     assert r["coupled_over_dry"] > 0 and r["dt"] > 0
+    assert len(r["reference_us_samples"]) == 4  # spread through the bench, the least kept
+    assert r["reference_us"] == min(r["reference_us_samples"]) > 0
     text = format_bench(r)
     assert "coupled (serial)" in text and "parallel" in text and "sub-stepped" in text
     assert "adjoint" in text

@@ -26,7 +26,11 @@ is that of steady shear, then timed:
   pattern of a grain step (a gather/scatter pair loop with a square root over 1728 points,
   then a streaming update of them) that never changes with poregrain's code. Its time is the
   machine's yardstick: ``poregrain bench --compare BASELINE.json`` divides every phase by it,
-  here and in the baseline, so that a baseline measured on one machine judges another.
+  here and in the baseline, so that a baseline measured on one machine judges another. It
+  is the least of four timings spread through the bench (``reference_us_samples``: at the
+  start, after the dry and after the coupled timings, at the end), each the best of
+  ``repeats``, as every phase is: on a shared machine one timing can read half as fast
+  again for a second or two (45 against 60–80 µs, seconds apart).
 
 ``--compare``: `compare` prints each phase's change against a baseline (a ``--json`` output
 of an earlier version, normalised by its own ``reference_us``) and fails when a phase is
@@ -192,6 +196,7 @@ def run_bench(
     steps: int = 20000, warmup: int = 20000, repeats: int = 5, coupled: bool = True, rows: int = 70
 ) -> dict:
     """Measure; returns the JSON-able result (see module docstring)."""
+    samples = [reference_us(repeats)]  # the yardstick, sampled through the bench
     base = reference_model(rows=rows)
     dt = base.stable_dt()
     base.advance(warmup, dt)
@@ -268,6 +273,7 @@ def run_bench(
     t_build = _best(base._rebuild, repeats) * rebuilds / steps
     t_out = _best(base.diagnostics, repeats) / max(1, round(1e-4 / dt))
     t_step = serial / steps
+    samples.append(reference_us(repeats))
     phases = {
         "neighbours": t_build,
         "forces": t_forces,
@@ -298,6 +304,7 @@ def run_bench(
         t_auto = _best(lambda: auto.advance(steps, dt), repeats)
         adjoint = wet_model(PoreFluid(grain_force="adjoint"))
         t_adjoint = _best(lambda: adjoint.advance(steps, dt), repeats)
+        samples.append(reference_us(repeats))
     par = reference_model(parallel=True, rows=rows)
     t_par = timed(par)
     result = {
@@ -334,7 +341,9 @@ def run_bench(
     from .provenance import collect
 
     result["provenance"] = collect(parallel=None)
-    result["reference_us"] = reference_us(repeats)
+    samples.append(reference_us(repeats))
+    result["reference_us"] = min(samples)
+    result["reference_us_samples"] = samples
     result["reference_version"] = REFERENCE_VERSION
     total = sum(phases.values())
     result["phases"] = {name: v / total for name, v in phases.items()}
