@@ -59,7 +59,7 @@ def test_the_fluid_phase_times_the_fluid_step_alone_and_leaves_the_model_as_it_w
     dt = model.stable_dt()
     model.advance(50, dt)
     snap = model.get_state()
-    t = _fluid_phase(model, snap, dt, calls=20, repeats=1)
+    t = _fluid_phase(model, dt, calls=20, repeats=1)
     assert 0.0 < t < 1.0  # seconds per call
     after = model.get_state()
     assert set(after) == set(snap)

@@ -28,7 +28,8 @@ is that of steady shear, then timed:
   machine's yardstick: ``poregrain bench --compare BASELINE.json`` divides every phase by it,
   here and in the baseline, so that a baseline measured on one machine judges another. It
   is the least of four timings spread through the bench (``reference_us_samples``: at the
-  start, after the dry and after the coupled timings, at the end), each the best of
+  start, after the dry and after the coupled timings, at the end; three with the dry
+  bench only), each the best of
   ``repeats``, as every phase is: on a shared machine one timing can read half as fast
   again for a second or two (45 against 60–80 µs, seconds apart).
 
@@ -154,26 +155,24 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
-def _fluid_phase(model: Model, snap: dict, dt: float, calls: int, repeats: int) -> float:
-    """One `fluid_step` [s] of ``model``'s fluid on its grains at ``snap``: the fluid's arrays
-    copied, the grains alternately at ``snap`` and one grain step later (so every call solves
-    a real porosity change), called ``calls`` times from a compiled loop; best of
-    ``repeats``. The model is left at ``snap``."""
+def _fluid_phase(model: Model, dt: float, calls: int, repeats: int) -> float:
+    """One `fluid_step` [s] of ``model``'s fluid on its grains as they are: the fluid's arrays
+    copied, the grains alternately where they are and one grain step later (so every call
+    solves a real porosity change), called ``calls`` times from a compiled loop; best of
+    ``repeats``. The model is left as it was."""
     from .fluid import layout as K
     from .fluid.bench import fluid_step_loop
     from .state import W_Y_BOTTOM, W_Y_TOP
 
-    model.set_state(snap)
+    snap = model.get_state()
     pos_a = model.state.position.copy()
     yt_a = float(model.wall[W_Y_TOP])
     model.advance(1, dt)
     pos_b = model.state.position.copy()
     yt_b = float(model.wall[W_Y_TOP])
     model.set_state(snap)
-    f = model.fluid.field
-    fl = K.FluidArrays(f.pressure.copy(), f.porosity.copy(), f.porosity_prev.copy(),
-                       f.clock.copy(), f.work.copy(), f.iparams, f.rparams, f.reference.copy(),
-                       f.held.copy(), float(model.box.thickness))  # fmt: skip
+    arrays = model.fluid.field.arrays(model.box.thickness)
+    fl = K.FluidArrays(*(a.copy() if isinstance(a, np.ndarray) else a for a in arrays))
     s = model.state
     args = (fl, pos_a, pos_b, s.velocity.copy(), s.radius, s.volume, s.n_free,
             s.n_bottom, float(model.box.length), float(model.wall[W_Y_BOTTOM]),
@@ -299,7 +298,7 @@ def run_bench(
         wet = wet_model(PoreFluid())
         t_wet = _best(lambda: wet.advance(steps, dt), repeats)
         substeps = wet.fluid.substeps
-        t_fluid = _fluid_phase(wet, wet.get_state(), dt, k, repeats)
+        t_fluid = _fluid_phase(wet, dt, k, repeats)
         auto = wet_model(PoreFluid(substeps=0))
         t_auto = _best(lambda: auto.advance(steps, dt), repeats)
         adjoint = wet_model(PoreFluid(grain_force="adjoint"))
