@@ -316,7 +316,7 @@ def _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
     v_bottom = 0.0
     v_top = 0.0
     top = ny - 1.0
-    for p in range(lo, min(hi, n_free)):
+    for p in range(uint64(lo), uint64(min(hi, n_free))):
         x = pos[p, 0]
         a = np.pi * radius[p] * radius[p]
         fy = (pos[p, 1] - y_bottom) * inv_dy
@@ -325,21 +325,21 @@ def _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
         vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
         _deposit_grain(x, fy, a, True, solid, wall_b, ux, uy, nx, ny, inv_dx, vx, vy,
                        velocity)  # fmt: skip
-    for p in range(max(lo, n_free), min(hi, n_wall0)):
+    for p in range(uint64(max(lo, n_free)), uint64(min(hi, n_wall0))):
         x = pos[p, 0]
         a = np.pi * radius[p] * radius[p]
         a *= 0.5
         vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
-        if velocity and p == n_free:
+        if velocity and p == uint64(n_free):
             v_bottom = vy
         _deposit_grain(x, 0.0, a, False, solid, wall_b, ux, uy, nx, ny, inv_dx, vx, vy,
                        velocity)  # fmt: skip
-    for p in range(max(lo, n_wall0), hi):
+    for p in range(uint64(max(lo, n_wall0)), uint64(hi)):
         x = pos[p, 0]
         a = np.pi * radius[p] * radius[p]
         a *= 0.5
         vx, vy = _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half)
-        if velocity and p == n_wall0:
+        if velocity and p == uint64(n_wall0):
             v_top = vy
         _deposit_grain(x, top, a, False, solid, wall_t, ux, uy, nx, ny, inv_dx, vx, vy,
                        velocity)  # fmt: skip
@@ -424,7 +424,7 @@ def gather_range(lo, hi, force_out, gx, gy, pos, volume, radius, nx, ny, inv_dx,
         _gather_adjoint(lo, hi, force_out, gx, gy, pos, radius, nx, ny, inv_dx, inv_dy,
                         y_bottom)  # fmt: skip
         return
-    for p in range(lo, hi):
+    for p in range(uint64(lo), uint64(hi)):
         k00, k01, k10, k11, wx, wy = grain_cell(pos[p, 0], pos[p, 1], nx, ny, inv_dx, inv_dy,
                                                 y_bottom)  # fmt: skip
         a = gx[k00] + wx * (gx[k01] - gx[k00])
@@ -442,7 +442,7 @@ def gather_range(lo, hi, force_out, gx, gy, pos, volume, radius, nx, ny, inv_dx,
 def _gather_adjoint(lo, hi, force_out, gx, gy, pos, radius, nx, ny, inv_dx, inv_dy, y_bottom):
     """The adjoint branch of `gather_range` (stencils exactly as `deposit_range`'s)."""
     top = ny - 1.0
-    for p in range(lo, hi):
+    for p in range(uint64(lo), uint64(hi)):
         a = np.pi * radius[p] * radius[p]
         fy = (pos[p, 1] - y_bottom) * inv_dy
         fy = 0.0 if fy < 0.0 else fy
@@ -533,7 +533,7 @@ def extrapolate_range(lo, hi, force_out, held):
     loop: ``force_out`` and ``held`` are C-contiguous."""
     f = force_out.reshape(force_out.size)
     r = held[1].reshape(force_out.size)
-    for i in range(2 * lo, 2 * hi):
+    for i in range(uint64(2 * lo), uint64(2 * hi)):
         f[i] += r[i]
 
 
@@ -544,7 +544,7 @@ def rate_range(lo, hi, force_out, held, inv_k):
     f = force_out.reshape(force_out.size)
     last = held[0].reshape(force_out.size)
     r = held[1].reshape(force_out.size)
-    for i in range(2 * lo, 2 * hi):
+    for i in range(uint64(2 * lo), uint64(2 * hi)):
         v = f[i]
         r[i] = (v - last[i]) * inv_k
         last[i] = v

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import int64, njit, prange, uint64
 
 from ..state import W_Y_TOP
 from .hertz_mindlin import hertz_mindlin, pair_coefficients, rolling_torque
@@ -121,9 +121,11 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
     limit = rp[R_OVERLAP_LIMIT]
     flags = 0
     bad = -1
-    for p in range(lo, hi):
-        i = pair_i[p]
-        j = pair_j[p]
+    # uint64 indices: Numba then drops the negative-index wrap from every access (a
+    # runtime ``lo`` and the loaded ``i``, ``j`` could be negative to it)
+    for p in range(uint64(lo), uint64(hi)):
+        i = uint64(pair_i[p])
+        j = uint64(pair_j[p])
         dx = pos[j, 0] - pos[i, 0]
         if dx > half:
             dx -= length
@@ -165,7 +167,7 @@ def block_forces(lo, hi, pos, vel, omega, pair_i, pair_j, spring, pconst, rp, ip
         spring[p] = sp
         if not overlap <= limit * min(ri, rj):
             flags += 1
-            bad = p
+            bad = int64(p)
         out[i, 0] += fx
         out[i, 1] += fy
         out[j, 0] -= fx
@@ -305,9 +307,19 @@ def integrate_free(pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp,
                    hi, n_free, energy, audit):  # fmt: skip
     """`integrate_grain` over the free grains; returns (max |disp|², some grain outside
     (lo, hi)). ``audit``: a literal flag (see `block_forces`)."""
+    return integrate_range(0, n_free, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp,
+                           rp, dt, length, lo, hi, energy, audit)  # fmt: skip
+
+
+@njit(inline="always")
+def integrate_range(g0, g1, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp, dt,
+                    length, lo, hi, energy, audit):  # fmt: skip
+    """`integrate_grain` over free grains ``g0:g1``; returns (max |disp|², some grain outside
+    (lo, hi)). The index is uint64: with a runtime ``g0`` a signed one would carry the
+    negative-index wrap into every access (measured: 2.4× slower per grain)."""
     d2max = 0.0
     bad = False
-    for g in range(n_free):
+    for g in range(uint64(g0), uint64(g1)):
         d2 = integrate_grain(g, pos, vel, omega, inv_mass, inv_inertia, force, ext, disp, rp,
                              dt, length, energy, audit)  # fmt: skip
         if d2 > d2max:

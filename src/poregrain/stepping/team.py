@@ -22,7 +22,7 @@ reproduces the two-region driver bit for bit.
 
 from __future__ import annotations
 
-from numba import njit, prange
+from numba import njit, prange, uint64
 
 from poregrain.fluid.layout import (
     B_GX,
@@ -122,34 +122,26 @@ def team_overlaps(slots, nb):
 @njit(inline="always")
 def team_integrate(g0, g1, acc, touch, g, rp, dt, lo, hi):
     """Phase B for free grains ``g0:g1``: sum the accumulators of the blocks whose pairs
-    reach the grain (in block order: the same bits as summing all, the others being zeros),
-    integrate; returns (max |disp|², grains outside (lo, hi))."""
-    nb = acc.shape[0]
-    length = rp[R_LENGTH]
-    pos = g.pos
+    reach the grain (in block order, from 0.0: the same bits as summing all, the others being
+    zeros), integrate; returns (max |disp|², 1 if some grain is outside (lo, hi), else 0).
+    The sums run block by block over the grains each reaches, and every loop index is
+    uint64 (no negative-index wrap: a signed index from a runtime bound made this phase 2.4×
+    slower per grain than the serial integration)."""
     force = g.force
-    d2max = 0.0
-    nbad = 0
-    for k in range(g0, g1):
-        fx = 0.0
-        fy = 0.0
-        tq = 0.0
-        for u in range(nb):
-            if k >= touch[u, 0] and k < touch[u, 1]:
-                fx += acc[u, k, 0]
-                fy += acc[u, k, 1]
-                tq += acc[u, k, 2]
-        force[k, 0] = fx
-        force[k, 1] = fy
-        force[k, 2] = tq
-        d2 = engine.integrate_grain(k, pos, g.vel, g.omega, g.inv_mass, g.inv_inertia, force,
-                                    g.ext, g.disp, rp, dt, length, g.energy[:0], False)  # fmt: skip
-        if d2 > d2max:
-            d2max = d2
-        y = pos[k, 1]
-        if not (y > lo and y < hi):
-            nbad += 1
-    return d2max, nbad
+    for k in range(uint64(g0), uint64(g1)):
+        force[k, 0] = 0.0
+        force[k, 1] = 0.0
+        force[k, 2] = 0.0
+    for u in range(acc.shape[0]):
+        a = acc[u]
+        for k in range(uint64(max(g0, touch[u, 0])), uint64(min(g1, touch[u, 1]))):
+            force[k, 0] += a[k, 0]
+            force[k, 1] += a[k, 1]
+            force[k, 2] += a[k, 2]
+    d2max, bad = engine.integrate_range(g0, g1, g.pos, g.vel, g.omega, g.inv_mass,
+                                        g.inv_inertia, force, g.ext, g.disp, rp, dt,
+                                        rp[R_LENGTH], lo, hi, g.energy[:0], False)  # fmt: skip
+    return d2max, 1 if bad else 0
 
 
 @njit(inline="always")
