@@ -90,11 +90,11 @@ def team_pairs(b, bounds, touch, pos, vel, omega, p, rp, ip, dt, acc, n_free, sl
     wall grains), add its pair block's forces into ``acc[b]`` and publish its overlap count
     in ``slots[b, 0]``."""
     out = acc[b]
-    for g in range(touch[b, 0], touch[b, 1]):
+    for g in range(uint64(touch[b, 0]), uint64(touch[b, 1])):
         out[g, 0] = 0.0
         out[g, 1] = 0.0
         out[g, 2] = 0.0
-    for g in range(n_free, pos.shape[0]):
+    for g in range(uint64(n_free), uint64(pos.shape[0])):
         out[g, 0] = 0.0
         out[g, 1] = 0.0
         out[g, 2] = 0.0
@@ -120,28 +120,60 @@ def team_overlaps(slots, nb):
 
 
 @njit(inline="always")
-def team_integrate(g0, g1, acc, touch, g, rp, dt, lo, hi):
-    """Phase B for free grains ``g0:g1``: sum the accumulators of the blocks whose pairs
-    reach the grain (in block order, from 0.0: the same bits as summing all, the others being
-    zeros), integrate; returns (max |disp|², 1 if some grain is outside (lo, hi), else 0).
-    The sums run block by block over the grains each reaches, and every loop index is
-    uint64 (no negative-index wrap: a signed index from a runtime bound made this phase 2.4×
-    slower per grain than the serial integration)."""
+def team_integrate(b, g0, g1, acc, touch, g, rp, dt, lo, hi):
+    """Phase B for block b's free grains ``g0:g1``; returns (max |disp|², 1 if some grain is
+    outside (lo, hi), else 0).
+
+    A grain's contact force is the sum, in block order from 0.0, of the accumulators of the
+    blocks whose pairs reach it (``touch``): the same bits as summing all, the others being
+    zeros. The grains that only block b reaches, ``x0:x1`` (above every earlier block's
+    range, below every later one's, inside b's own), are integrated straight from
+    ``acc[b]``: an accumulator built from +0.0 by additions never holds −0.0, so
+    0.0 + acc[b] is acc[b] bit for bit (the integration zeroes what it reads; ``g.force`` of
+    free grains stays 0, as after a serial step). The others are summed into ``g.force``
+    and integrated from it. Every loop index is uint64: no negative-index wrap (a signed
+    index from a runtime bound made this phase 2.4× slower per grain than the serial
+    integration)."""
+    nb = acc.shape[0]
+    x0 = max(g0, touch[b, 0])
+    x1 = min(g1, touch[b, 1])
+    for u in range(nb):
+        if u < b:
+            x0 = max(x0, touch[u, 1])
+        elif u > b:
+            x1 = min(x1, touch[u, 0])
+    x0 = min(x0, g1)
+    x1 = max(x1, x0)
+    length = rp[R_LENGTH]
+    no_audit = g.energy[:0]
+    d2max, bad = engine.integrate_range(x0, x1, g.pos, g.vel, g.omega, g.inv_mass,
+                                        g.inv_inertia, acc[b], g.ext, g.disp, rp, dt, length,
+                                        lo, hi, no_audit, False)  # fmt: skip
+    for r0, r1 in ((g0, x0), (x1, g1)):
+        d2, out = _summed_range(r0, r1, acc, touch, g, rp, dt, length, lo, hi, no_audit)
+        d2max = max(d2max, d2)
+        bad = bad or out
+    return d2max, 1 if bad else 0
+
+
+@njit(inline="always")
+def _summed_range(r0, r1, acc, touch, g, rp, dt, length, lo, hi, no_audit):
+    """`team_integrate` for grains ``r0:r1`` that several blocks (or none) may reach: their
+    accumulators summed into ``g.force`` in block order from 0.0, then integrated."""
     force = g.force
-    for k in range(uint64(g0), uint64(g1)):
+    for k in range(uint64(r0), uint64(r1)):
         force[k, 0] = 0.0
         force[k, 1] = 0.0
         force[k, 2] = 0.0
     for u in range(acc.shape[0]):
         a = acc[u]
-        for k in range(uint64(max(g0, touch[u, 0])), uint64(min(g1, touch[u, 1]))):
+        for k in range(uint64(max(r0, touch[u, 0])), uint64(max(r0, min(r1, touch[u, 1])))):
             force[k, 0] += a[k, 0]
             force[k, 1] += a[k, 1]
             force[k, 2] += a[k, 2]
-    d2max, bad = engine.integrate_range(g0, g1, g.pos, g.vel, g.omega, g.inv_mass,
-                                        g.inv_inertia, force, g.ext, g.disp, rp, dt,
-                                        rp[R_LENGTH], lo, hi, g.energy[:0], False)  # fmt: skip
-    return d2max, 1 if bad else 0
+    return engine.integrate_range(r0, r1, g.pos, g.vel, g.omega, g.inv_mass, g.inv_inertia,
+                                  force, g.ext, g.disp, rp, dt, length, lo, hi, no_audit,
+                                  False)  # fmt: skip
 
 
 @njit(inline="always")
@@ -383,7 +415,7 @@ def team_worker(b, n_steps, dt, g, p, rp, ip, wall, fl, fluid_on, t, result):
                                            t_old) * dt  # fmt: skip
         lo_y = rp[R_Y_LOW]
         hi_y = y_top + rp[R_Y_MARGIN]
-        d2max, nbad = team_integrate(g0, g1, acc, tch, g, rp, dt, lo_y, hi_y)
+        d2max, nbad = team_integrate(b, g0, g1, acc, tch, g, rp, dt, lo_y, hi_y)
         deposit = False
         if fluid_on:
             deposit, dt_solve, counter, elapsed = tick(counter, elapsed, dt, substeps)
