@@ -224,21 +224,9 @@ def deposit_grains(solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
     if velocity:
         ux[:] = 0.0
         uy[:] = 0.0
-    n = pos.shape[0]
-    grid = (nx, ny, inv_dx, inv_dy, y_bottom)
-    # the flags as literals (branched once here): a runtime flag tested inside the grain loop,
-    # with a branch that writes another array (``ref``), slows the loop (`block_forces`)
-    if velocity:
-        if mean:
-            return _deposit_body(0, n, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
-                                 n_free, n_bottom, grid, True, True, inv_dtf, length)  # fmt: skip
-        return _deposit_body(0, n, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
-                             n_bottom, grid, True, False, inv_dtf, length)  # fmt: skip
-    if mean:
-        return _deposit_body(0, n, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
-                             n_bottom, grid, False, True, inv_dtf, length)  # fmt: skip
-    return _deposit_body(0, n, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
-                         n_bottom, grid, False, False, inv_dtf, length)  # fmt: skip
+    return deposit_range(0, pos.shape[0], solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
+                         n_free, n_bottom, (nx, ny, inv_dx, inv_dy, y_bottom), velocity, mean,
+                         inv_dtf, length)  # fmt: skip
 
 
 @njit(inline="always")
@@ -247,8 +235,19 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
     """The body of `deposit_grains` for grains ``lo:hi``, adding into the outputs (not
     zeroed). Wall grains are placed on their wall row; returns (v_bottom, v_top) of the wall
     grains met (0 otherwise)."""
+    # the flags as literals (branched once here): a runtime flag tested inside the grain loop,
+    # with a branch that writes another array (``ref``), slows the loop (`block_forces`)
+    if velocity:
+        if mean:
+            return _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
+                                 n_free, n_bottom, grid, True, True, inv_dtf, length)  # fmt: skip
+        return _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
+                             n_free, n_bottom, grid, True, False, inv_dtf, length)  # fmt: skip
+    if mean:
+        return _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius,
+                             n_free, n_bottom, grid, False, True, inv_dtf, length)  # fmt: skip
     return _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
-                         n_bottom, grid, velocity, mean, inv_dtf, length)  # fmt: skip
+                         n_bottom, grid, False, False, inv_dtf, length)  # fmt: skip
 
 
 @njit(inline="always")
