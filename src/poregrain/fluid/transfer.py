@@ -253,9 +253,8 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
 @njit(cache=True, fastmath=FASTMATH)
 def deposit_range_kernel(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
                          n_bottom, grid, velocity, mean, inv_dtf, length):  # fmt: skip
-    """`deposit_range` as a compiled function of its own, for the team driver: called, not
-    inlined, so its four literal variants are compiled once instead of at every call site of
-    the team (inlined at its two, they made the team's compilation ≈ 2× longer)."""
+    """`deposit_range` as a compiled function of its own, for the team driver, which calls
+    it at two sites."""
     return deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
                          n_bottom, grid, velocity, mean, inv_dtf, length)  # fmt: skip
 
@@ -314,11 +313,18 @@ def _deposit_grain(x, fy, a, free, solid, wall, ux, uy, nx, ny, inv_dx, vx, vy, 
         _add_velocity(uy, r0 * nx, nx, j0, j1, wx, a - b1, b1, vy)
 
 
-@njit(inline="always")
+@njit(cache=True, fastmath=FASTMATH)
 def _deposit_body(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
                   n_bottom, grid, velocity, mean, inv_dtf, length):  # fmt: skip
     """`deposit_range`, one loop per grain group (free, bottom wall, top wall: no group
-    branch per grain; each sum still receives the grains in index order)."""
+    branch per grain; each sum still receives the grains in index order).
+
+    A compiled function of its own, called (not inlined) by `deposit_range` with literal
+    ``velocity`` and ``mean``: Numba compiles one variant per pair of literals, once for every
+    driver. Inlined at Numba's level, its four variants and their grain helpers made one
+    function of ≈ 80 inlined calls that took ≈ 60 s per signature to compile (3–6 min of a
+    fresh compile), 88 % of it in the deep copies of Numba's inliner (``copy_ir``, profiled);
+    called, it runs as fast (one call per deposit)."""
     nx, ny, inv_dx, inv_dy, y_bottom = grid  # the grid: nodes, 1/spacings [1/m], y_0 [m]
     n_wall0 = n_free + n_bottom
     half = 0.5 * length
