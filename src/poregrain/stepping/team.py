@@ -84,7 +84,7 @@ from . import barrier
 
 
 # ---------------------------------------------------------------------------- grain phases
-@njit(inline="always")
+@njit(cache=True)
 def team_pairs(b, bounds, touch, pos, vel, omega, p, rp, ip, dt, acc, n_free, slots):
     """Phase A for block b: zero its accumulator where its pairs write (``touch[b]`` and the
     wall grains), add its pair block's forces into ``acc[b]`` and publish its overlap count
@@ -119,7 +119,7 @@ def team_overlaps(slots, nb):
     return overlaps > 0.0
 
 
-@njit(inline="always")
+@njit(cache=True)
 def team_integrate(b, g0, g1, acc, touch, g, rp, dt, lo, hi):
     """Phase B for block b's free grains ``g0:g1``; returns (max |disp|², 1 if some grain is
     outside (lo, hi), else 0).
@@ -190,7 +190,7 @@ def team_top_contact_force(acc, n_top0, n):
     return fyt
 
 
-@njit(inline="always")
+@njit(cache=True)
 def team_walls(acc, g, rp, ip, wall, dt):
     """Block 0's part of phase B: wall contact forces from the accumulators, wall motion;
     returns the walls' max |disp|²."""
@@ -275,7 +275,7 @@ def deposit_size(nx: int, ny: int) -> int:
     return nx * ny + 2 * nx + int(velocity_size(nx, ny))
 
 
-@njit(inline="always")
+@njit(cache=True)
 def solve_grid(dep, g, fl, wall, length, y_bottom, y_top, vb, vt, dt_f):
     """Block 0: sum the deposit copies and solve the grid; the walls' fluid forces."""
     nx = fl.fip[IP_NX]
@@ -296,7 +296,7 @@ def wall_tractions_to(wall, clock):
     wall[W_FLUID_X_BOTTOM] = fxb
 
 
-@njit(inline="always")
+@njit(cache=True)
 def deposit_block(g0, g1, mine, g, fl, n_free, n_bottom, length, y_bottom, y_top, dt_f):
     """Deposit grains ``g0:g1`` into the block's copy ``mine`` of the grid sums; returns the
     walls' velocities (meaningful for the wall grains)."""
@@ -313,7 +313,7 @@ def deposit_block(g0, g1, mine, g, fl, n_free, n_bottom, length, y_bottom, y_top
                                 fl.fip[IP_SUBSTEPS] > 1, 1.0 / dt_f, length)  # fmt: skip
 
 
-@njit(inline="always")
+@njit(cache=True)
 def gather_block(g0, g1, g, fl, length, y_bottom, y_top):
     """After a solve: the fluid forces of free grains ``g0:g1`` (zero in prescribed mode)
     and, sub-stepping, their change per step for the extrapolation."""
