@@ -250,15 +250,6 @@ def deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, 
                          n_bottom, grid, False, False, inv_dtf, length)  # fmt: skip
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def deposit_range_kernel(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
-                         n_bottom, grid, velocity, mean, inv_dtf, length):  # fmt: skip
-    """`deposit_range` as a compiled function of its own, for the team driver, which calls
-    it at two sites."""
-    return deposit_range(lo, hi, solid, wall_b, wall_t, ux, uy, pos, vel, ref, radius, n_free,
-                         n_bottom, grid, velocity, mean, inv_dtf, length)  # fmt: skip
-
-
 @njit(inline="always")
 def _grain_velocity(p, x, pos, vel, ref, mean, inv_dtf, length, half):
     """Grain p's velocity for the deposit: ``vel[p]`` or, with ``mean``, its mean velocity

@@ -51,7 +51,7 @@ from poregrain.fluid.step import (
     wall_tractions_between,
 )
 from poregrain.fluid.transfer import (
-    deposit_range_kernel,
+    deposit_range,
     extrapolate_range,
     gather_forces,
     gather_range,
@@ -307,10 +307,10 @@ def deposit_block(g0, g1, mine, g, fl, n_free, n_bottom, length, y_bottom, y_top
     o_uy = o_ux + 2 * nn
     o_end = nn + 2 * nx + velocity_size(nx, ny)
     grid = (nx, ny, nx / length, (ny - 1) / (y_top - y_bottom), y_bottom)
-    return deposit_range_kernel(g0, g1, mine[0:nn], mine[nn : nn + nx], mine[nn + nx : o_ux],
-                                mine[o_ux:o_uy], mine[o_uy:o_end], g.pos, g.vel, fl.ref,
-                                g.radius, n_free, n_bottom, grid, needs_velocity(fl.fip),
-                                fl.fip[IP_SUBSTEPS] > 1, 1.0 / dt_f, length)  # fmt: skip
+    return deposit_range(g0, g1, mine[0:nn], mine[nn : nn + nx], mine[nn + nx : o_ux],
+                         mine[o_ux:o_uy], mine[o_uy:o_end], g.pos, g.vel, fl.ref, g.radius,
+                         n_free, n_bottom, grid, needs_velocity(fl.fip), fl.fip[IP_SUBSTEPS] > 1,
+                         1.0 / dt_f, length)  # fmt: skip
 
 
 @njit(cache=True)
